@@ -1,0 +1,28 @@
+"""fracgrasp: grasp synthesis for purposeful fracturing of objects.
+
+An implementation of Abdeetedal & Kermani, *Grasp Synthesis for Purposeful
+Fracturing of Object*: the failure task (§III), anisotropic friction and its
+identification (§IV.A), grasp wrench spaces and the failure-grasp metric Q
+(§IV.B-C), and the robot experiment of §V.  SI units throughout (N, m, Pa, rad).
+
+The robot models (:mod:`fracgrasp.robots`), meshcat scenes
+(:mod:`fracgrasp.viewing`), the failure-experiment simulation
+(:mod:`fracgrasp.experiment`) and batch runs (:mod:`fracgrasp.batch`) are
+imported on demand, since they pull in Pinocchio, meshcat and papermill.
+"""
+
+from . import paper, paths
+from .config import QUICK, work_size
+from .failure import *  # noqa: F401,F403
+from .friction import *  # noqa: F401,F403
+from .grasp import *  # noqa: F401,F403
+from .identification import *  # noqa: F401,F403
+from .materials import *  # noqa: F401,F403
+from .planner import *  # noqa: F401,F403
+from .quality import *  # noqa: F401,F403
+from .riglogs import *  # noqa: F401,F403
+from .rigsim import *  # noqa: F401,F403
+from .sections import *  # noqa: F401,F403
+from .wrench_space import *  # noqa: F401,F403
+
+__version__ = "0.1.0"
