@@ -9,7 +9,7 @@ NOTEBOOKS := $(sort $(wildcard notebooks/[0-9][0-9]_*.ipynb))
 # Batch runs never open windows.
 export MPLBACKEND := Agg
 
-.PHONY: venv test unit notebooks reproduce lab lint clean
+.PHONY: venv browser test unit notebooks reproduce lab lint clean
 
 venv: $(STAMP)
 
@@ -20,9 +20,18 @@ $(STAMP): requirements.lock pyproject.toml
 	$(PY) -m pip install --quiet --no-deps -e .
 	touch $(STAMP)
 
-## make test: unit and property tests, then every notebook under nbmake (small-work switch on).
-test: $(STAMP)
-	FRACGRASP_QUICK=1 $(PY) -m pytest tests
+# The meshcat page test renders in a real headless browser (Debian's chromium).
+browser:
+	@command -v chromium >/dev/null 2>&1 || { \
+	  if [ "$$(id -u)" = 0 ]; then \
+	    echo "installing Debian's chromium for the page test"; \
+	    apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null; \
+	  else echo "chromium is missing: run 'sudo apt-get install chromium' (needed by tests/test_viewing.py)" >&2; exit 1; fi; }
+
+## make test: lint, unit/property tests and doctests, then every notebook under nbmake (small-work switch on).
+test: $(STAMP) browser
+	$(PY) -m ruff check fracgrasp tests notebooks benchmarks
+	FRACGRASP_QUICK=1 $(PY) -m pytest tests fracgrasp --doctest-modules
 	FRACGRASP_QUICK=1 $(PY) -m pytest --nbmake --nbmake-timeout=600 $(NOTEBOOKS)
 
 unit: $(STAMP)
