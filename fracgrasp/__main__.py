@@ -1,23 +1,82 @@
-"""Command line: ``python -m fracgrasp reproduce`` (and further subcommands)."""
+"""Command line: ``python -m fracgrasp reproduce | batch | sweep`` (also the ``fracgrasp`` script).
+
+Examples::
+
+    fracgrasp reproduce
+    fracgrasp batch data/crops.csv --out reports/
+    fracgrasp batch data/crops.csv --out reports/ --only tomato,apple --backend local
+    fracgrasp batch data/crops.csv --out reports/ --scheduler tcp://10.0.0.5:8786
+    fracgrasp sweep data/crops.csv --crop tomato --out reports/sweeps/tomato \\
+        --grid friction_scale=0.8,1.0,1.2 --grid max_twist_deg=20,40,60
+"""
 
 from __future__ import annotations
 
 import argparse
 import sys
+from pathlib import Path
+
+
+def _add_run_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("table", nargs="?", default=None, help="crop table (default: data/crops.csv)")
+    p.add_argument("--out", required=True, type=Path, help="output folder for reports and the index")
+    p.add_argument("--backend", choices=("dask", "local", "serial"), default="dask",
+                   help="dask (default: a LocalCluster, or --scheduler), local process pool, or serial")
+    p.add_argument("--scheduler", default=None, help="address of an existing Dask scheduler, e.g. tcp://host:8786")
+    p.add_argument("--workers", type=int, default=2, help="parallel reports on this machine (default 2)")
+    p.add_argument("--threads", action="store_true", help="Dask LocalCluster workers as threads instead of processes")
+    p.add_argument("--force", action="store_true", help="re-run every report, changed or not")
+    p.add_argument("--retry-failed", action="store_true", help="re-run reports that failed last time")
+    p.add_argument("--quiet", action="store_true", help="no progress lines")
+    p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
+                   help="override a report parameter for every run, e.g. --set n_sides=8")
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="fracgrasp", description=__doc__)
+    parser = argparse.ArgumentParser(prog="fracgrasp", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = parser.add_subparsers(dest="command", required=True)
     sub.add_parser("reproduce", help="run every numbered notebook with papermill; figures into figures/")
+    pb = sub.add_parser("batch", help="one report per crop of the table, in parallel, with an index")
+    _add_run_options(pb)
+    pb.add_argument("--only", default=None, help="comma-separated crop names to run")
+    ps = sub.add_parser("sweep", help="one crop's report over a grid of parameters, with a summary plot")
+    _add_run_options(ps)
+    ps.add_argument("--crop", required=True, help="crop_name of the row to sweep")
+    ps.add_argument("--grid", action="append", required=True, metavar="NAME=V1,V2,...",
+                    help="a report parameter and its values; repeat for more axes")
     args = parser.parse_args(argv)
     if args.command == "reproduce":
         from .batch import reproduce
 
         reproduce()
         return 0
-    parser.error(f"unknown command {args.command!r}")
-    return 2
+
+    from . import batch
+    from .crops import CropTableError
+
+    options = dict(
+        backend=args.backend,
+        workers=args.workers,
+        scheduler=args.scheduler,
+        processes=not args.threads,
+        force=args.force,
+        retry_failed=args.retry_failed,
+        progress=not args.quiet,
+    )
+    if args.scheduler and args.backend != "dask":
+        parser.error("--scheduler needs --backend dask")
+    try:
+        overrides = {k: v[0] for k, v in batch.parse_grid(args.set).items()}
+        if args.command == "batch":
+            only = [s.strip() for s in args.only.split(",")] if args.only else None
+            results = batch.run_batch(batch.crop_jobs(args.table, only, overrides), args.out, **options)
+        else:
+            (base,) = batch.crop_jobs(args.table, [args.crop], overrides)
+            results = batch.run_sweep(base, batch.parse_grid(args.grid), args.out, **options)
+    except (CropTableError, ValueError) as exc:
+        print(f"fracgrasp {args.command}: {exc}", file=sys.stderr)
+        return 2
+    return 0 if all(r.status == "ok" for r in results) else 1
 
 
 if __name__ == "__main__":

@@ -1,19 +1,94 @@
-"""Running notebooks without a person: ``make reproduce`` and papermill batches.
+"""Running notebooks without a person: ``make reproduce``, crop batches and sweeps.
 
 :func:`run_notebook` is the one place a notebook is executed by papermill;
 :func:`reproduce` runs every numbered notebook in reading order.
+
+Crop batches run the report template ``notebooks/07_crop_report.ipynb`` once
+per crop (a :class:`ReportJob`), in parallel, and write into ``out/``::
+
+    out/index.csv, out/index.html          the crops side by side
+    out/<crop>/<crop>.html                 the report (figures inline, no code)
+    out/<crop>/<crop>.ipynb                the executed notebook
+    out/<crop>/summary.json                the key results, written by the notebook
+    out/<crop>/run.json                    status, error, fingerprint (written last)
+
+A job is skipped when its ``run.json`` carries the same fingerprint (a hash of
+its parameters, the template, the package's source files, the lock file and
+any rig log it reads), so a re-run after a crash or after adding a crop only
+does the missing work.  A failing job is recorded with its error and the
+others go on.
+
+Parallel runs go through Dask's distributed scheduler (a ``LocalCluster`` by
+default, or an existing cluster given by its address; the output folder must
+then be visible to the workers), or through a local process pool.  Each job
+is a plain function call, :func:`execute_job`, so both give the same files.
 """
 
 from __future__ import annotations
 
+import contextlib
+import hashlib
+import html
+import itertools
+import json
+import math
+import os
+import re
 import sys
 import time
-from collections.abc import Mapping
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from . import paths
 
-__all__ = ["numbered_notebooks", "run_notebook", "reproduce"]
+__all__ = [
+    "numbered_notebooks",
+    "run_notebook",
+    "reproduce",
+    "REPORT_TEMPLATE",
+    "ReportJob",
+    "JobResult",
+    "crop_jobs",
+    "sweep_jobs",
+    "parse_grid",
+    "code_fingerprint",
+    "job_fingerprint",
+    "execute_job",
+    "run_batch",
+    "run_sweep",
+    "write_index",
+    "read_index",
+    "plot_sweep",
+    "write_summary",
+    "report_stage",
+    "notebook_to_html",
+]
+
+REPORT_TEMPLATE: Path = paths.NOTEBOOKS / "07_crop_report.ipynb"
+"""The parameterised crop report."""
+
+INDEX_COLUMNS = (
+    "crop",
+    "status",
+    "strategy",
+    "failure_mode",
+    "M_b_Nm",
+    "M_t_Nm",
+    "task_feasible",
+    "Q",
+    "squeeze_N",
+    "bruise_limit_N",
+    "squeeze_ok",
+    "arm_feasible",
+    "warnings",
+    "error",
+    "report",
+)
+"""Columns of ``index.csv`` (sweeps add their grid parameters after ``crop``)."""
+
+# Parameters that only say where things go; they do not change a report's content.
+_BOOKKEEPING = ("summary_path", "origin")
 
 
 def numbered_notebooks() -> list[Path]:
@@ -68,3 +143,713 @@ def reproduce(out_dir: Path | None = None) -> list[Path]:
         done.append(out_dir / nb.name)
     print(f"figures in {paths.FIGURES}")
     return done
+
+
+# -- jobs ----------------------------------------------------------------------
+
+
+def _slug(text: str) -> str:
+    """A file-name-safe form of a crop or sweep-point name.
+
+    >>> _slug("sweet pepper / friction_scale=0.8")
+    'sweet_pepper_friction_scale-0.8'
+    """
+    text = re.sub(r"=", "-", text.strip())
+    text = re.sub(r"[^A-Za-z0-9._-]+", "_", text)
+    return text.strip("_") or "report"
+
+
+@dataclass(frozen=True)
+class ReportJob:
+    """One run of the report template.
+
+    Attributes
+    ----------
+    name : str
+        Unique within a batch; names the report folder.
+    parameters : dict
+        Overrides for the template's ``parameters`` cell.
+    origin : str
+        Where the parameters came from (shown in errors).
+    label : dict
+        Grid values of a sweep point (empty for a crop batch); become index columns.
+    """
+
+    name: str
+    parameters: Mapping[str, object]
+    origin: str = ""
+    label: Mapping[str, object] = field(default_factory=dict)
+
+    @property
+    def slug(self) -> str:
+        return _slug(self.name)
+
+
+@dataclass(frozen=True)
+class JobResult:
+    """What one job left behind: its status and the notebook's summary."""
+
+    name: str
+    status: str  # "ok" or "failed"
+    error: str | None
+    summary: Mapping[str, object]
+    report: str | None  # path of the HTML report relative to the batch folder
+    fingerprint: str
+    skipped: bool
+    seconds: float
+    label: Mapping[str, object] = field(default_factory=dict)
+
+    def row(self) -> dict[str, object]:
+        """This job's row of the index (without timing, so that backends compare equal)."""
+        res = dict(self.summary.get("results") or {})
+        warnings = self.summary.get("warnings") or []
+        res = {k: _round(v) for k, v in res.items()}
+        row: dict[str, object] = {"crop": self.name, **dict(self.label)}
+        row.update(
+            status=self.status,
+            strategy=res.get("strategy"),
+            failure_mode=res.get("failure_mode"),
+            M_b_Nm=res.get("M_b_Nm"),
+            M_t_Nm=res.get("M_t_Nm"),
+            task_feasible=res.get("task_feasible"),
+            Q=res.get("Q"),
+            squeeze_N=res.get("squeeze_N"),
+            bruise_limit_N=res.get("bruise_limit_N"),
+            squeeze_ok=res.get("squeeze_ok"),
+            arm_feasible=res.get("arm_feasible"),
+            warnings=" | ".join(str(w) for w in warnings),
+            error=self.error or "",
+            report=self.report or "",
+        )
+        return row
+
+
+def _round(v, digits: int = 6):
+    """Floats to ``digits`` significant digits for the index (the summary keeps full precision)."""
+    if isinstance(v, float) and math.isfinite(v) and v != 0.0:
+        return float(f"{v:.{digits}g}")
+    return v
+
+
+def _map_sizes() -> dict[str, int]:
+    from .config import work_size
+
+    return {"map_positions": work_size(24, 8), "map_orientations": work_size(36, 8)}
+
+
+def crop_jobs(
+    table: Path | str | None = None,
+    only: Iterable[str] | None = None,
+    overrides: Mapping[str, object] | None = None,
+) -> list[ReportJob]:
+    """One :class:`ReportJob` per row of the crop table (``data/crops.csv`` by default).
+
+    The map sizes follow this process's small-work switch and are written into
+    the parameters, so a remote worker's environment cannot change a report
+    and the fingerprint knows which size was run.  ``overrides`` (report
+    parameter -> value) are applied to every row, after the table's values.
+    """
+    from .crops import read_crop_table
+
+    records = read_crop_table(table)
+    if only is not None:
+        wanted = set(only)
+        missing = wanted - {r.name for r in records}
+        if missing:
+            raise ValueError(f"crop(s) {sorted(missing)} not in the table; it has {[r.name for r in records]}")
+        records = [r for r in records if r.name in wanted]
+    jobs = []
+    for rec in records:
+        params = {**_map_sizes(), **rec.parameters(), **dict(overrides or {})}
+        params["estimated"] = [k for k in rec.estimates if k not in (overrides or {})]
+        jobs.append(ReportJob(rec.name, params, origin=rec.origin))
+    return jobs
+
+
+def parse_grid(items: Sequence[str]) -> dict[str, list[object]]:
+    """Parse ``["friction_scale=0.8,1,1.2", "max_bend_deg=10,20"]`` into a grid.
+
+    Examples
+    --------
+    >>> parse_grid(["friction_scale=0.8,1.2", "gripper=crs,panda"])
+    {'friction_scale': [0.8, 1.2], 'gripper': ['crs', 'panda']}
+    """
+    grid: dict[str, list[object]] = {}
+    for item in items:
+        if "=" not in item:
+            raise ValueError(f"grid item {item!r} must look like name=v1,v2,...")
+        key, _, values = item.partition("=")
+        vals: list[object] = []
+        for text in values.split(","):
+            text = text.strip()
+            try:
+                num = float(text)
+                vals.append(int(num) if num.is_integer() and "." not in text else num)
+            except ValueError:
+                vals.append(text)
+        if not vals or vals == [""]:
+            raise ValueError(f"grid item {item!r} has no values")
+        grid[key.strip()] = vals
+    return grid
+
+
+def sweep_jobs(base: ReportJob, grid: Mapping[str, Sequence[object]]) -> list[ReportJob]:
+    """The full grid of ``base`` with each combination of ``grid`` values overriding its parameters.
+
+    Grid names are report parameters (:data:`fracgrasp.crops.PARAMETERS`);
+    ``friction_scale`` sweeps the whole friction model (0.8, 1.0, 1.2 for ±20 %).
+    """
+    from .crops import PARAMETER_DEFAULTS
+
+    unknown = sorted(set(grid) - set(PARAMETER_DEFAULTS))
+    if unknown:
+        raise ValueError(f"sweep over unknown parameter(s) {unknown}; known: {sorted(PARAMETER_DEFAULTS)}")
+    keys = list(grid)
+    jobs = []
+    for combo in itertools.product(*(grid[k] for k in keys)):
+        label = dict(zip(keys, combo, strict=True))
+        name = base.name + "__" + "__".join(f"{k}={v}" for k, v in label.items())
+        jobs.append(
+            ReportJob(name, {**base.parameters, **label}, origin=f"{base.origin} sweep {label}", label=label)
+        )
+    names = [j.slug for j in jobs]
+    if len(set(names)) != len(names):
+        raise ValueError("sweep points collide after turning their names into folder names")
+    return jobs
+
+
+# -- fingerprints --------------------------------------------------------------
+
+
+def _hash_files(files: Iterable[Path], h) -> None:
+    for f in sorted(files):
+        h.update(str(f.name).encode())
+        h.update(f.read_bytes())
+
+
+def code_fingerprint(roots: Sequence[Path] | None = None, extra: Sequence[Path] | None = None) -> str:
+    """Hash of the code a report depends on: every ``*.py`` under ``roots`` plus ``extra`` files.
+
+    Defaults: the installed ``fracgrasp`` package sources and ``requirements.lock``.
+    """
+    h = hashlib.sha256()
+    roots = list(roots) if roots is not None else [Path(__file__).resolve().parent]
+    for root in roots:
+        _hash_files([p for p in Path(root).rglob("*.py") if "__pycache__" not in p.parts], h)
+    extra = list(extra) if extra is not None else [paths.ROOT / "requirements.lock"]
+    _hash_files([p for p in extra if p.is_file()], h)
+    return h.hexdigest()
+
+
+def job_fingerprint(job: ReportJob, template: Path, code: str) -> str:
+    """Hash of a job's parameters, the template, the code hash and any rig log it reads."""
+    h = hashlib.sha256()
+    params = {k: v for k, v in job.parameters.items() if k not in _BOOKKEEPING}
+    h.update(json.dumps(params, sort_keys=True, default=str).encode())
+    h.update(Path(template).read_bytes())
+    h.update(code.encode())
+    log = params.get("friction_log")
+    if isinstance(log, str) and log.strip():
+        p = Path(log).expanduser()
+        p = p if p.is_absolute() else paths.DATA / p
+        if p.is_file():
+            h.update(p.read_bytes())
+    return h.hexdigest()
+
+
+# -- one job -------------------------------------------------------------------
+
+
+def _write_atomic(path: Path, text: str) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(text, encoding="utf-8")
+    os.replace(tmp, path)
+
+
+def _clean(obj):
+    """JSON-safe copy: numpy scalars to Python, NaN/inf to None."""
+    if isinstance(obj, Mapping):
+        return {str(k): _clean(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_clean(v) for v in obj]
+    if hasattr(obj, "item") and callable(obj.item) and getattr(obj, "shape", None) == ():
+        obj = obj.item()
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    if isinstance(obj, (str, int, float, bool)) or obj is None:
+        return obj
+    if isinstance(obj, Path):
+        return str(obj)
+    if hasattr(obj, "tolist"):
+        return _clean(obj.tolist())
+    return str(obj)
+
+
+def write_summary(path: str | Path | None, summary: Mapping[str, object]) -> None:
+    """Write a report's JSON summary (the report notebook calls this; no-op without a path)."""
+    if not path:
+        return
+    _write_atomic(Path(path), json.dumps(_clean(summary), indent=2, sort_keys=True))
+
+
+@contextlib.contextmanager
+def report_stage(stage: str, summary_path: str | Path | None, **context):
+    """Run one stage of the report; on an exception, record it and show it in words.
+
+    Inside the report notebook::
+
+        with report_stage("parameters", summary_path, crop_name=crop_name):
+            p = validate_parameters(...)
+
+    The exception is written to the summary (``status: failed``, the stage,
+    ``"<Type>: <message>"``), shown as a short Markdown message, and re-raised
+    so that papermill stops the report there.
+    """
+    try:
+        yield
+    except Exception as exc:
+        message = f"{type(exc).__name__}: {exc}"
+        write_summary(summary_path, {"status": "failed", "stage": stage, "error": message, **context})
+        with contextlib.suppress(ImportError):
+            from IPython.display import Markdown, display
+
+            display(Markdown(f"**This report stopped at the {stage} stage.**\n\n> {html.escape(str(exc))}"))
+        raise
+
+
+def notebook_to_html(notebook: Path, output: Path, *, show_code: bool = False) -> Path:
+    """Export an executed notebook as one self-contained HTML file (figures inline).
+
+    Code cells are hidden unless ``show_code``; the report reads as a document.
+    """
+    import nbformat
+    from nbconvert import HTMLExporter
+    from traitlets.config import Config
+
+    nb = nbformat.read(str(notebook), as_version=4)
+    config = Config()
+    # The template's how-to-use notes are for people editing the template, not for readers.
+    config.TagRemovePreprocessor.remove_cell_tags = ("template-note",)
+    config.TagRemovePreprocessor.enabled = True
+    exporter = HTMLExporter(
+        config=config, exclude_input=not show_code, exclude_input_prompt=True, exclude_output_prompt=True
+    )
+    body, _ = exporter.from_notebook_node(nb)
+    _write_atomic(Path(output), body)
+    return Path(output)
+
+
+def _in_fresh_thread(fn, *args):
+    """Call ``fn(*args)`` in a new thread with its own asyncio loop, re-raising its exception.
+
+    papermill drives the kernel through asyncio; inside a Dask worker thread
+    (or a Jupyter kernel) a loop is already running there, so it gets its own.
+    """
+    import asyncio
+    import threading
+
+    box: dict[str, object] = {}
+
+    def target():
+        loop = asyncio.new_event_loop()
+        asyncio.set_event_loop(loop)
+        try:
+            box["value"] = fn(*args)
+        except BaseException as exc:  # handed to the caller below
+            box["error"] = exc
+        finally:
+            asyncio.set_event_loop(None)
+            loop.close()
+
+    thread = threading.Thread(target=target, name="fracgrasp-papermill")
+    thread.start()
+    thread.join()
+    if "error" in box:
+        raise box["error"]
+    return box.get("value")
+
+
+def _error_of(exc: BaseException) -> str:
+    ename = getattr(exc, "ename", None)
+    evalue = getattr(exc, "evalue", None)
+    if ename:
+        where = getattr(exc, "exec_count", None)
+        return f"{ename}: {evalue}" + (f" (report cell [{where}])" if where else "")
+    return f"{type(exc).__name__}: {exc}"
+
+
+def execute_job(
+    job: ReportJob,
+    out_dir: str | Path,
+    template: str | Path,
+    code: str,
+    force: bool = False,
+    retry_failed: bool = False,
+) -> JobResult:
+    """Run (or skip) one report; never raises for a failing report.
+
+    Skips when ``out_dir/<slug>/run.json`` holds this job's fingerprint (and,
+    for a failed run, unless ``retry_failed``).  ``run.json`` is written last,
+    so an interrupted job is redone next time.
+    """
+    out_dir = Path(out_dir)
+    folder = out_dir / job.slug
+    run_file = folder / "run.json"
+    fingerprint = job_fingerprint(job, Path(template), code)
+    if run_file.is_file() and not force:
+        try:
+            prev = json.loads(run_file.read_text())
+        except (OSError, json.JSONDecodeError):
+            prev = {}
+        report_ok = prev.get("report") is None or (out_dir / prev["report"]).is_file()
+        if prev.get("fingerprint") == fingerprint and report_ok and (prev.get("status") == "ok" or not retry_failed):
+            return JobResult(
+                job.name, prev["status"], prev.get("error"), prev.get("summary") or {}, prev.get("report"),
+                fingerprint, True, 0.0, dict(job.label),
+            )
+    folder.mkdir(parents=True, exist_ok=True)
+    nb_out = folder / f"{job.slug}.ipynb"
+    html_out = folder / f"{job.slug}.html"
+    summary_file = folder / "summary.json"
+    for stale in (summary_file, html_out):
+        stale.unlink(missing_ok=True)
+    params = {**job.parameters, "summary_path": str(summary_file.resolve()), "origin": job.origin}
+    start = time.perf_counter()
+    error = None
+    try:
+        _in_fresh_thread(run_notebook, Path(template), nb_out, params)
+    except Exception as exc:  # a failing report is a result, not a crash of the batch
+        error = _error_of(exc)
+    report = None
+    if nb_out.is_file():
+        try:
+            notebook_to_html(nb_out, html_out)
+            report = html_out.relative_to(out_dir).as_posix()
+        except Exception as exc:  # the executed notebook is still there to read
+            error = error or f"HTML export failed: {_error_of(exc)}"
+    summary: dict[str, object] = {}
+    if summary_file.is_file():
+        with contextlib.suppress(json.JSONDecodeError):
+            summary = json.loads(summary_file.read_text())
+    if error is None and summary.get("status") != "ok":
+        error = str(summary.get("error") or "the report finished without writing its summary")
+    if error is not None and summary.get("error"):
+        error = str(summary["error"])  # the report's own words beat papermill's wrapper
+    status = "ok" if error is None else "failed"
+    seconds = time.perf_counter() - start
+    result = JobResult(job.name, status, error, summary, report, fingerprint, False, seconds, dict(job.label))
+    record = {
+        "name": job.name,
+        "status": status,
+        "error": error,
+        "summary": summary,
+        "report": report,
+        "fingerprint": fingerprint,
+        "seconds": round(seconds, 3),
+        "finished": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+        "label": _clean(dict(job.label)),
+    }
+    _write_atomic(run_file, json.dumps(_clean(record), indent=2, sort_keys=True))
+    return result
+
+
+# -- many jobs -----------------------------------------------------------------
+
+
+def _run_serial(calls, on_done):
+    for i, args in enumerate(calls):
+        on_done(i, execute_job(*args))
+
+
+def _run_local(calls, on_done, workers):
+    import multiprocessing as mp
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+
+    # spawn: kernels and zmq sockets do not survive a fork well.
+    with ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn")) as pool:
+        futures = {pool.submit(execute_job, *args): i for i, args in enumerate(calls)}
+        for fut in as_completed(futures):
+            on_done(futures[fut], fut.result())
+
+
+def _run_dask(calls, on_done, workers, scheduler, processes):
+    from distributed import Client, LocalCluster, as_completed
+
+    if scheduler:
+        cluster = None
+        client = Client(scheduler)
+    else:
+        cluster = LocalCluster(
+            n_workers=workers,
+            threads_per_worker=1,
+            processes=processes,
+            dashboard_address=None,
+            silence_logs=40,
+        )
+        client = Client(cluster)
+    try:
+        futures = [client.submit(execute_job, *args, key=f"report-{i}-{args[0].slug}", pure=False) for i, args in enumerate(calls)]
+        index = {f.key: i for i, f in enumerate(futures)}
+        for fut in as_completed(futures):
+            on_done(index[fut.key], fut.result())
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+
+
+def run_batch(
+    jobs: Sequence[ReportJob],
+    out: str | Path,
+    *,
+    backend: str = "dask",
+    workers: int = 2,
+    scheduler: str | None = None,
+    processes: bool = True,
+    template: str | Path | None = None,
+    code: str | None = None,
+    force: bool = False,
+    retry_failed: bool = False,
+    progress: bool | Callable[[str], None] = True,
+) -> list[JobResult]:
+    """Run every job through the report template in parallel and write the index.
+
+    Parameters
+    ----------
+    jobs : sequence of ReportJob
+        Names must be unique.
+    out : path
+        Batch folder; one sub-folder per job, ``index.csv`` and ``index.html``.
+    backend : {"dask", "local", "serial"}
+        ``dask``: a ``LocalCluster`` of ``workers`` single-threaded workers, or the
+        cluster at ``scheduler`` (``tcp://host:port``); ``local``: a process pool;
+        ``serial``: in this process, one after another.
+    processes : bool
+        Dask LocalCluster workers as processes (default) or threads.
+    code : str, optional
+        Code fingerprint; default :func:`code_fingerprint` of the package now.
+    force, retry_failed : bool
+        Re-run everything / re-run jobs that failed last time.
+    progress : bool or callable
+        Print a line per finished job (or pass each line to the callable).
+
+    Returns
+    -------
+    list of JobResult, in the order of ``jobs``.  The index is rewritten after
+    every finished job, so an interrupted batch leaves an index of what it did.
+    """
+    out = Path(out).resolve()
+    out.mkdir(parents=True, exist_ok=True)
+    names = [j.slug for j in jobs]
+    if len(set(names)) != len(names):
+        dup = sorted({n for n in names if names.count(n) > 1})
+        raise ValueError(f"job names must be unique (as folder names), repeated: {dup}")
+    template = Path(template) if template is not None else REPORT_TEMPLATE
+    code = code if code is not None else code_fingerprint()
+    say = progress if callable(progress) else (lambda s: print(s, flush=True)) if progress else (lambda s: None)
+    calls = [(job, str(out), str(template), code, force, retry_failed) for job in jobs]
+    results: list[JobResult | None] = [None] * len(jobs)
+    start = time.perf_counter()
+    where = scheduler or f"{workers} local worker(s)"
+    say(f"{len(jobs)} report(s) -> {out} via {backend} ({where if backend == 'dask' else workers})")
+
+    def on_done(i: int, res: JobResult) -> None:
+        results[i] = res
+        n = sum(r is not None for r in results)
+        q = (res.summary.get("results") or {}).get("Q")
+        what = "skipped (unchanged)" if res.skipped else f"{res.seconds:.1f} s"
+        detail = f"Q={q:.3g}" if isinstance(q, (int, float)) else ""
+        if res.status != "ok":
+            detail = res.error or ""
+        say(f"[{n}/{len(jobs)}] {res.name}: {res.status} {detail} ({what})")
+        write_index([r for r in results if r is not None], out, pending=[jobs[k].name for k, r in enumerate(results) if r is None])
+
+    if backend == "serial":
+        _run_serial(calls, on_done)
+    elif backend == "local":
+        _run_local(calls, on_done, workers)
+    elif backend == "dask":
+        _run_dask(calls, on_done, workers, scheduler, processes)
+    else:
+        raise ValueError(f"backend must be 'dask', 'local' or 'serial', got {backend!r}")
+    final = [r for r in results if r is not None]
+    write_index(final, out)
+    failed = [r.name for r in final if r.status != "ok"]
+    ran = sum(not r.skipped for r in final)
+    say(
+        f"done in {time.perf_counter() - start:.1f} s: {ran} run, {len(final) - ran} unchanged, "
+        f"{len(failed)} failed{' (' + ', '.join(failed) + ')' if failed else ''}; index: {out / 'index.html'}"
+    )
+    return final
+
+
+def _fmt(v) -> str:
+    if v is None:
+        return ""
+    if isinstance(v, bool):
+        return "yes" if v else "no"
+    if isinstance(v, float):
+        return f"{v:.4g}"
+    return str(v)
+
+
+def write_index(results: Sequence[JobResult], out: str | Path, pending: Sequence[str] = ()) -> tuple[Path, Path]:
+    """Write ``index.csv`` and ``index.html`` comparing the jobs side by side.
+
+    The CSV holds no timings, so the same batch gives the same index whatever
+    ran it.  The HTML links each report and shows failures with their error.
+    """
+    import csv
+    import io
+
+    out = Path(out)
+    rows = [r.row() for r in results]
+    label_keys: list[str] = []
+    for r in results:
+        for k in r.label:
+            if k not in label_keys:
+                label_keys.append(k)
+    columns = ["crop", *label_keys, *INDEX_COLUMNS[1:]]
+    buf = io.StringIO()
+    writer = csv.DictWriter(buf, fieldnames=columns, lineterminator="\n")
+    writer.writeheader()
+    for row in rows:
+        writer.writerow({k: "" if row.get(k) is None else row.get(k) for k in columns})
+    csv_path = out / "index.csv"
+    _write_atomic(csv_path, buf.getvalue())
+
+    head = "".join(f"<th>{html.escape(c)}</th>" for c in columns)
+    body = []
+    for row, res in zip(rows, results, strict=True):
+        cells = []
+        for c in columns:
+            v = row.get(c)
+            if c == "report" and v:
+                cells.append(f'<td><a href="{html.escape(str(v))}">report</a></td>')
+            elif c == "status":
+                cls = "ok" if v == "ok" else "failed"
+                extra = " (unchanged)" if res.skipped else ""
+                cells.append(f'<td class="{cls}">{html.escape(str(v))}{extra}</td>')
+            else:
+                cells.append(f"<td>{html.escape(_fmt(v))}</td>")
+        body.append("<tr>" + "".join(cells) + "</tr>")
+    for name in pending:
+        body.append(f'<tr><td>{html.escape(name)}</td><td class="pending" colspan="{len(columns) - 1}">pending</td></tr>')
+    n_ok = sum(r.status == "ok" for r in results)
+    page = f"""<!DOCTYPE html>
+<html><head><meta charset="utf-8"><title>fracgrasp crop reports</title>
+<style>
+body {{ font-family: sans-serif; margin: 2em; }}
+table {{ border-collapse: collapse; font-size: 90%; }}
+th, td {{ border: 1px solid #ccc; padding: 4px 8px; text-align: left; vertical-align: top; }}
+th {{ background: #eee; }}
+td.ok {{ color: #060; }} td.failed {{ color: #b00; font-weight: bold; }} td.pending {{ color: #888; }}
+</style></head><body>
+<h1>Crop reports</h1>
+<p>{n_ok} of {len(results) + len(pending)} report(s) ok{", " + str(len(pending)) + " pending" if pending else ""}.
+Q &ge; 1 means the recommended grasp can deliver the failure wrench (eq. 14);
+squeeze is the largest normal force per finger it needs, against the crop's bruise limit.</p>
+<table><thead><tr>{head}</tr></thead><tbody>
+{chr(10).join(body)}
+</tbody></table>
+<p>Written by <code>python -m fracgrasp batch</code>; each report's parameters and fingerprint are in its folder's <code>run.json</code>.</p>
+</body></html>
+"""
+    html_path = out / "index.html"
+    _write_atomic(html_path, page)
+    return csv_path, html_path
+
+
+def read_index(out: str | Path) -> list[dict[str, str]]:
+    """The rows of ``out/index.csv`` as dictionaries of strings."""
+    import csv
+
+    with (Path(out) / "index.csv").open(newline="", encoding="utf-8") as fh:
+        return list(csv.DictReader(fh))
+
+
+# -- sweeps --------------------------------------------------------------------
+
+
+def plot_sweep(results: Sequence[JobResult], grid: Mapping[str, Sequence[object]], path: str | Path) -> Path:
+    """Summary plot of a sweep: Q against the first grid parameter, one line per
+    combination of the others, markers by recommended strategy (twist, bend,
+    failed run or infeasible task)."""
+    import matplotlib
+
+    matplotlib.use("Agg", force=False)
+    import matplotlib.pyplot as plt
+
+    keys = list(grid)
+    xkey, others = keys[0], keys[1:]
+    xs = list(grid[xkey])
+    numeric = all(isinstance(x, (int, float)) for x in xs)
+    markers = {"twist": ("o", "tab:red"), "bend": ("s", "tab:blue")}
+    fig, ax = plt.subplots(figsize=(7.5, 4.5))
+    combos = list(itertools.product(*(grid[k] for k in others))) or [()]
+    by_label = {tuple(r.label.get(k) for k in keys): r for r in results}
+    for combo in combos:
+        line_x, line_q = [], []
+        for i, x in enumerate(xs):
+            r = by_label.get((x, *combo))
+            if r is None:
+                continue
+            res = r.summary.get("results") or {}
+            q = res.get("Q") if r.status == "ok" else None
+            xv = x if numeric else i
+            if q is None:
+                ax.plot([xv], [0.0], "x", color="k", ms=9)
+                continue
+            line_x.append(xv)
+            line_q.append(q)
+            strategy = res.get("strategy") or ""
+            m, c = markers.get(strategy, ("^", "tab:gray"))
+            if res.get("task_feasible") is False:
+                m, c = "v", "tab:orange"
+            ax.plot([xv], [q], m, color=c, ms=8, zorder=3)
+        label = ", ".join(f"{k}={v}" for k, v in zip(others, combo, strict=True)) or None
+        ax.plot(line_x, line_q, "-", alpha=0.6, label=label)
+    ax.axhline(1.0, color="k", lw=0.8, ls="--")
+    ax.text(ax.get_xlim()[0], 1.0, " Q = 1", va="bottom", fontsize=8)
+    if not numeric:
+        ax.set_xticks(range(len(xs)), [str(x) for x in xs])
+    ax.set_xlabel(xkey)
+    ax.set_ylabel("Q of the recommended grasp (eq. 14)")
+    from matplotlib.lines import Line2D
+
+    handles = [
+        Line2D([], [], marker="o", color="tab:red", ls="", label="twist"),
+        Line2D([], [], marker="s", color="tab:blue", ls="", label="bend"),
+        Line2D([], [], marker="v", color="tab:orange", ls="", label="task infeasible (relaxed)"),
+        Line2D([], [], marker="x", color="k", ls="", label="run failed"),
+    ]
+    leg1 = ax.legend(handles=handles, loc="upper left", fontsize=8, title="strategy")
+    if others:
+        ax.add_artist(leg1)
+        ax.legend(loc="upper right", fontsize=8)
+    name = results[0].name.split("__")[0] if results else ""
+    ax.set_title(f"Sweep of {name}: how the recommendation changes")
+    fig.tight_layout()
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
+def run_sweep(
+    base: ReportJob, grid: Mapping[str, Sequence[object]], out: str | Path, **kwargs
+) -> list[JobResult]:
+    """:func:`run_batch` over :func:`sweep_jobs` of ``base``, plus ``out/sweep.png``.
+
+    The index lists each grid point with its grid values as columns; the
+    plot shows how Q and the recommended strategy change over the grid.
+    """
+    jobs = sweep_jobs(base, grid)
+    results = run_batch(jobs, out, **kwargs)
+    plot_sweep(results, grid, Path(out) / "sweep.png")
+    page = Path(out) / "index.html"
+    text = page.read_text()
+    page.write_text(text.replace("<h1>Crop reports</h1>", f'<h1>Sweep of {html.escape(base.name)}</h1>\n<img src="sweep.png" alt="sweep summary">', 1))
+    return results

@@ -1,3 +1,840 @@
-"""Placeholder: being written."""
+"""The failure task of §III: stresses, failure criteria, stiffnesses and eq. (9).
 
-__all__: list[str] = []
+Under assumption 3 every profile is replaced by its circumscribed *virtual
+cylinder* of radius c (:meth:`fracgrasp.sections.CircularSection`), and the
+failing wrench ``w_y = [0, 0, 0, M_b, 0, M_t]`` loads its outer fibre with
+
+    sigma = M_b c / I    (eq. 5),     tau = M_t c / P    (eq. 6),
+
+whose plane principal stresses are ``sigma_A,B = sigma/2 +- sqrt((sigma/2)^2 + tau^2)``.
+A ductile object yields when the von Mises stress (eq. 3)
+``sqrt(sA^2 - sA sB + sB^2) = sqrt(sigma^2 + 3 tau^2)`` reaches S_y; a brittle
+one fractures when ``sA >= S_u`` or ``sB <= -S_u`` (the paper's modified Mohr,
+eq. 4).  Shigley's full modified Mohr with unequal tensile and compressive
+strengths is offered as ``criterion='shigley_modified_mohr'``.
+
+Every criterion is written as a *failure index* ``g(M_b, M_t)``, positively
+homogeneous of degree 1, the object failing when ``g >= 1``.  Eq. (9) -- the
+smallest ``||(M_b, M_t)||`` that fails the object while the deflection (7) and
+twist (8) stay within Delta and Theta -- is then a one-dimensional problem: the
+failure boundary is ``r(psi) (cos psi, sin psi)`` with ``r = 1 / g(cos psi,
+sin psi)``, the motion limits are a box ``M_b <= M_b,max``, ``M_t <= M_t,max``,
+and the answer is the smallest r over the psi for which the boundary point is
+inside the box.  :func:`failure_wrench` solves it exactly: in closed form for
+von Mises and the paper's modified Mohr, and for any criterion by root-finding
+the box crossings and refining the stationary points of r.
+
+SI units: N m for moments, Pa for stresses, m for lengths, rad for angles.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import brentq, minimize_scalar
+
+from . import paper
+from .materials import Material
+from .sections import paper_section
+
+__all__ = [
+    "CRITERIA",
+    "DEFAULT_BEAM_LENGTH",
+    "FailureWrench",
+    "bending_stress",
+    "shear_stress",
+    "principal_stresses",
+    "von_mises_stress",
+    "failure_index",
+    "fails",
+    "failure_boundary",
+    "pure_bending_moment",
+    "pure_torsion_moment",
+    "bending_stiffness",
+    "torsional_stiffness",
+    "tip_deflection",
+    "bend_angle",
+    "twist_angle",
+    "failure_wrench",
+    "paper_beam_length",
+    "paper_motion_limits",
+    "paper_failure_wrench",
+]
+
+CRITERIA = ("von_mises", "modified_mohr", "shigley_modified_mohr")
+"""Failure criteria: eq. (3) (ductile), eq. (4) (brittle, the paper's), Shigley's full modified Mohr."""
+
+DEFAULT_BEAM_LENGTH = 0.010
+"""Default beam length l (m) of eq. (7)-(8) between the grasp and the failure point.
+
+The paper never states l.  For Steel and Wood it gives the grasp-to-failure
+lever arm (5 mm and 30 mm, §V.B.3), which :func:`paper_beam_length` uses; for
+the Tomato no length is given, so this default is used: 10 mm, the order of
+the pedicel segment between the fruit's calyx and the abscission knuckle where
+a tomato is picked.  It is an assumption, not a value from the paper; the
+result of eq. (9) for the Tomato depends on it (notebook 01 sweeps it).
+"""
+
+_HALF_PI = math.pi / 2.0
+_GRID = 512
+"""Intervals of the psi grid that brackets box crossings and stationary points before refining."""
+_REL_TOL = 1e-9
+"""Relative tolerance for 'on the limit' (active constraint) and mode decisions."""
+
+
+# --------------------------------------------------------------------------- stresses
+
+
+def _cylinder(section):
+    return section.virtual_cylinder()
+
+
+def bending_stress(M_b, section):
+    """Eq. (5): outer-fibre normal stress ``M_b c / I`` (Pa) of the section's virtual cylinder.
+
+    Parameters
+    ----------
+    M_b : float or array
+        Bending moment (N m).
+    section : section object
+        Any section of :mod:`fracgrasp.sections`; its virtual cylinder is used.
+
+    Examples
+    --------
+    >>> from fracgrasp.sections import CircularSection
+    >>> round(bending_stress(1.0, CircularSection(0.003)) / 1e6, 4)  # 4 / (pi c^3), MPa
+    47.157
+    """
+    cyl = _cylinder(section)
+    return np.asarray(M_b, dtype=float) * cyl.c / cyl.I if np.ndim(M_b) else M_b * cyl.c / cyl.I
+
+
+def shear_stress(M_t, section):
+    """Eq. (6): outer-fibre shear stress ``M_t c / P`` (Pa) of the section's virtual cylinder.
+
+    Examples
+    --------
+    >>> from fracgrasp.sections import CircularSection
+    >>> round(shear_stress(1.0, CircularSection(0.003)) / 1e6, 4)  # 2 / (pi c^3), MPa
+    23.5785
+    """
+    cyl = _cylinder(section)
+    return np.asarray(M_t, dtype=float) * cyl.c / cyl.P if np.ndim(M_t) else M_t * cyl.c / cyl.P
+
+
+def principal_stresses(sigma, tau):
+    """Plane principal stresses ``sigma/2 +- sqrt((sigma/2)^2 + tau^2)`` (Pa), larger first.
+
+    Examples
+    --------
+    >>> principal_stresses(0.0, 5.0)  # pure shear: +-tau
+    (5.0, -5.0)
+    """
+    sigma = np.asarray(sigma, dtype=float)
+    tau = np.asarray(tau, dtype=float)
+    half = sigma / 2.0
+    rad = np.hypot(half, tau)
+    sa, sb = half + rad, half - rad
+    if sa.ndim == 0:
+        return float(sa), float(sb)
+    return sa, sb
+
+
+def von_mises_stress(sigma_A, sigma_B):
+    """Eq. (3): ``sqrt(sA^2 - sA sB + sB^2)`` (Pa) from the plane principal stresses.
+
+    Examples
+    --------
+    >>> sa, sb = principal_stresses(3.0, 4.0)
+    >>> round(von_mises_stress(sa, sb) ** 2, 9)  # sigma^2 + 3 tau^2
+    57.0
+    """
+    sa = np.asarray(sigma_A, dtype=float)
+    sb = np.asarray(sigma_B, dtype=float)
+    out = np.sqrt(np.maximum(sa * sa - sa * sb + sb * sb, 0.0))
+    return float(out) if out.ndim == 0 else out
+
+
+def _check_criterion(material: Material, criterion: str | None) -> str:
+    if criterion is None:
+        return "von_mises" if material.behaviour == "ductile" else "modified_mohr"
+    if criterion not in CRITERIA:
+        raise ValueError(f"criterion must be one of {CRITERIA}, got {criterion!r}")
+    if criterion != "von_mises" and material.S_u is None:
+        raise ValueError(
+            f"criterion {criterion!r} needs ultimate_strength, got None (material {material.name!r})"
+        )
+    return criterion
+
+
+def _shigley_index(sa, sb, s_t, s_c):
+    """Shigley's modified Mohr (Budynas & Nisbett, eq. 5-32) as 1/n, for sa >= sb."""
+    both_tension = sb >= 0.0
+    both_compression = sa <= 0.0
+    mixed_small = (~both_tension) & (~both_compression) & (-sb <= sa)
+    g = np.where(both_tension | mixed_small, sa / s_t, 0.0)
+    g = np.where(both_compression, -sb / s_c, g)
+    mixed_large = (~both_tension) & (~both_compression) & (-sb > sa)
+    return np.where(mixed_large, (s_c - s_t) * sa / (s_c * s_t) - sb / s_c, g)
+
+
+def failure_index(material: Material, sigma, tau, criterion: str | None = None):
+    """Failure index g >= 0 of outer-fibre stresses (Pa); the object fails when ``g >= 1``.
+
+    ``g`` is positively homogeneous of degree 1 in ``(sigma, tau)``:
+
+    * ``'von_mises'`` (eq. 3, ductile default): ``sigma' / S_y``;
+    * ``'modified_mohr'`` (eq. 4, brittle default): ``max(sA, -sB) / S_u``;
+    * ``'shigley_modified_mohr'``: Shigley's criterion with tensile S_u and
+      compressive S_uc, evaluated at both outer fibres (``+sigma`` on the
+      tension side, ``-sigma`` on the compression side) and maximised.  With
+      ``S_uc = S_u`` it equals ``'modified_mohr'``.
+
+    Examples
+    --------
+    >>> glass = Material("glass", "brittle", 70e9, ultimate_strength=50e6)
+    >>> float(failure_index(glass, 50e6, 0.0)), float(failure_index(glass, 0.0, 25e6))
+    (1.0, 0.5)
+    """
+    criterion = _check_criterion(material, criterion)
+    sigma = np.asarray(sigma, dtype=float)
+    tau = np.asarray(tau, dtype=float)
+    if criterion == "von_mises":
+        g = np.sqrt(sigma * sigma + 3.0 * tau * tau) / material.S_y
+    elif criterion == "modified_mohr":
+        sa, sb = principal_stresses(np.abs(sigma), tau)
+        g = np.maximum(sa, -sb) / material.S_u
+    else:
+        g = np.maximum(
+            _shigley_index(*principal_stresses(sigma, tau), material.S_u, material.S_uc),
+            _shigley_index(*principal_stresses(-sigma, tau), material.S_u, material.S_uc),
+        )
+    return float(g) if np.ndim(g) == 0 else g
+
+
+def _moment_index(material, section, criterion):
+    """g(M_b, M_t) on the virtual cylinder, vectorised."""
+    kb = bending_stress(1.0, section)
+    ks = shear_stress(1.0, section)
+
+    def g(M_b, M_t):
+        return failure_index(material, kb * np.asarray(M_b), ks * np.asarray(M_t), criterion)
+
+    return g
+
+
+def fails(material: Material, section, M_b: float, M_t: float, criterion: str | None = None) -> bool:
+    """Propositions 1-2: does ``w_y = [0, 0, 0, M_b, 0, M_t]`` fail the virtual cylinder?
+
+    The paper writes a strict ``sigma' > S_y`` for yielding; here the boundary
+    counts as failing (``g >= 1``), since eq. (9)'s infimum is attained there.
+    """
+    return bool(_moment_index(material, section, _check_criterion(material, criterion))(M_b, M_t) >= 1.0)
+
+
+def failure_boundary(material: Material, section, psi, criterion: str | None = None, real: bool = False):
+    """Points ``r(psi) (cos psi, sin psi)`` (N m) of the failure boundary in the (M_b, M_t) plane.
+
+    ``psi`` (rad) in [0, pi/2] is the direction angle; ``r = 1 / g(cos psi, sin psi)``.
+    ``real=False`` (the paper's assumption 3) fails the virtual cylinder;
+    ``real=True`` fails the real section at its critical point
+    (``section.critical_point_stresses``: circles, squares, rectangles), to show
+    how conservative the cylinder is.
+
+    Examples
+    --------
+    >>> from fracgrasp.sections import CircularSection
+    >>> steel = Material("steel", "ductile", 207e9, yield_strength=220e6)
+    >>> mb, mt = failure_boundary(steel, CircularSection(0.003), [0.0, math.pi / 2])
+    >>> [round(float(v), 4) for v in (mb[0], mt[1])]  # S_y pi c^3 / 4 and S_y pi c^3 / (2 sqrt 3)
+    [4.6653, 5.387]
+    """
+    criterion = _check_criterion(material, criterion)
+    if real:
+        if not hasattr(section, "critical_point_stresses"):
+            raise ValueError(f"real=True needs a section with critical_point_stresses, got {section!r}")
+        kb = section.critical_point_stresses(1.0, 0.0)[0]
+        ks = section.critical_point_stresses(0.0, 1.0)[1]
+
+        def g(M_b, M_t):
+            return failure_index(material, kb * np.asarray(M_b), ks * np.asarray(M_t), criterion)
+
+    else:
+        g = _moment_index(material, section, criterion)
+    psi = np.asarray(psi, dtype=float)
+    c, s = _cos(psi), _sin(psi)
+    r = 1.0 / g(c, s)
+    return r * c, r * s
+
+
+def _cos(psi):
+    return np.where(psi >= _HALF_PI, 0.0, np.cos(psi))
+
+
+def _sin(psi):
+    return np.where(psi <= 0.0, 0.0, np.sin(psi))
+
+
+def pure_bending_moment(material: Material, section, criterion: str | None = None) -> float:
+    """M_b (N m) that fails the virtual cylinder without torsion; ``S pi c^3 / 4`` for the paper's criteria."""
+    g = _moment_index(material, section, _check_criterion(material, criterion))
+    return float(1.0 / g(1.0, 0.0))
+
+
+def pure_torsion_moment(material: Material, section, criterion: str | None = None) -> float:
+    """M_t (N m) that fails the virtual cylinder without bending.
+
+    ``S_y pi c^3 / (2 sqrt 3)`` under von Mises, ``S_u pi c^3 / 2`` under modified Mohr.
+    """
+    g = _moment_index(material, section, _check_criterion(material, criterion))
+    return float(1.0 / g(0.0, 1.0))
+
+
+# --------------------------------------------------------------------------- stiffness
+
+
+_STIFFNESS_SECTIONS = ("virtual", "real")
+
+
+def _bending_I(section, stiffness_section: str) -> float:
+    if stiffness_section not in _STIFFNESS_SECTIONS:
+        raise ValueError(f"stiffness_section must be one of {_STIFFNESS_SECTIONS}, got {stiffness_section!r}")
+    return _cylinder(section).I if stiffness_section == "virtual" else section.I
+
+
+def _torsion_J(section, stiffness_section: str) -> float:
+    if stiffness_section not in _STIFFNESS_SECTIONS:
+        raise ValueError(f"stiffness_section must be one of {_STIFFNESS_SECTIONS}, got {stiffness_section!r}")
+    if stiffness_section == "virtual":
+        return _cylinder(section).P
+    jt = section.torsion_constant
+    if jt is None:
+        raise ValueError(f"stiffness_section='real' needs a torsion constant, got None for {section!r}")
+    return jt
+
+
+def _positive_length(length) -> float:
+    try:
+        x = float(length)
+    except (TypeError, ValueError):
+        raise ValueError(f"length must be a number, got {length!r}") from None
+    if not math.isfinite(x) or x <= 0.0:
+        raise ValueError(f"length must be a positive finite length (m), got {length!r}")
+    return x
+
+
+def bending_stiffness(material: Material, section, length: float, stiffness_section: str = "virtual") -> float:
+    """Eq. (7): ``k_n = 2 E I / l^2`` (N m per m of tip deflection).
+
+    ``stiffness_section='virtual'`` (the paper's) uses the virtual cylinder's I,
+    ``'real'`` the real section's (smaller, so the real object deflects more).
+
+    Examples
+    --------
+    >>> from fracgrasp.sections import CircularSection
+    >>> m = Material("steel", "ductile", 207e9, yield_strength=220e6)
+    >>> round(bending_stiffness(m, CircularSection(0.003), 0.1), 2)  # 2 E pi c^4 / 4 / l^2
+    2633.75
+    """
+    length = _positive_length(length)
+    return 2.0 * material.E * _bending_I(section, stiffness_section) / length**2
+
+
+def torsional_stiffness(material: Material, section, length: float, stiffness_section: str = "virtual") -> float:
+    """Eq. (8): ``k_t = R P / l`` (N m per rad).
+
+    ``'real'`` uses the Saint-Venant torsion constant instead of P.
+    """
+    length = _positive_length(length)
+    if material.R is None:
+        raise ValueError(
+            f"torsional stiffness needs shear_modulus or poisson_ratio, got None (material {material.name!r})"
+        )
+    return material.R * _torsion_J(section, stiffness_section) / length
+
+
+def tip_deflection(M_b, material: Material, section, length: float, stiffness_section: str = "virtual"):
+    """Eq. (7): ``delta = M_b / k_n = M_b l^2 / (2 E I)`` (m), a cantilever's tip deflection under an end moment."""
+    return M_b / bending_stiffness(material, section, length, stiffness_section)
+
+
+def bend_angle(M_b, material: Material, section, length: float, stiffness_section: str = "virtual"):
+    """Tip slope ``M_b l / (E I)`` (rad) of a cantilever of length l under an end moment M_b."""
+    length = _positive_length(length)
+    return M_b * length / (material.E * _bending_I(section, stiffness_section))
+
+
+def twist_angle(M_t, material: Material, section, length: float, stiffness_section: str = "virtual"):
+    """Eq. (8): ``theta = M_t / k_t = M_t l / (R P)`` (rad)."""
+    return M_t / torsional_stiffness(material, section, length, stiffness_section)
+
+
+# --------------------------------------------------------------------------- eq. (9)
+
+
+@dataclass(frozen=True)
+class FailureWrench:
+    """Result of eq. (9): the smallest-norm wrench that fails the object within the motion limits.
+
+    Attributes
+    ----------
+    M_b, M_t : float
+        Bending and twisting moments (N m); NaN when ``feasible`` is False.
+    mode : {'bending', 'torsion', 'combined'} or None
+        None when infeasible.
+    feasible : bool
+        False when no wrench fails the object within the limits.
+    active_limits : tuple of str
+        Limits the optimum sits on: any of ``'max_deflection'``,
+        ``'max_bend_angle'``, ``'max_twist'``.  Empty when the unconstrained
+        optimum is inside the box.  When infeasible: the limits given.
+    criterion : str
+        Failure criterion used.
+    M_b_max, M_t_max : float
+        The motion-limit box (N m), ``inf`` for no limit.
+    pure_bending_moment, pure_torsion_moment : float
+        Where the failure boundary meets the axes (N m).
+    deflection, bend_angle, twist : float or None
+        Tip deflection (m), tip slope (rad) and twist (rad) at the optimum
+        (twist None when the shear modulus is unknown).
+    required_max_deflection, required_max_bend_angle, required_max_twist : float or None
+        When infeasible: the smallest Delta (as tip deflection, m, or bend
+        angle, rad) that makes the task feasible with Theta unchanged, and the
+        smallest Theta (rad) with Delta unchanged.  None when feasible.
+    length : float
+        Beam length l (m) used for the stiffnesses.
+    weights : (float, float)
+        Weights (w_b, w_t) of the objective, (1, 1) for the paper's norm.
+    """
+
+    M_b: float
+    M_t: float
+    mode: str | None
+    feasible: bool
+    active_limits: tuple
+    criterion: str
+    M_b_max: float
+    M_t_max: float
+    pure_bending_moment: float
+    pure_torsion_moment: float
+    deflection: float | None
+    bend_angle: float | None
+    twist: float | None
+    required_max_deflection: float | None
+    required_max_bend_angle: float | None
+    required_max_twist: float | None
+    length: float
+    weights: tuple = (1.0, 1.0)
+
+    @property
+    def wrench(self) -> np.ndarray:
+        """The paper's 6-vector ``w_y = [0, 0, 0, M_b, 0, M_t]`` (N, N m)."""
+        return np.array([0.0, 0.0, 0.0, self.M_b, 0.0, self.M_t])
+
+    @property
+    def norm(self) -> float:
+        """``||w_y|| = sqrt(M_b^2 + M_t^2)`` (N m), the objective of eq. (9)."""
+        return math.hypot(self.M_b, self.M_t)
+
+    @property
+    def objective(self) -> float:
+        """The minimised value ``||(w_b M_b, w_t M_t)||`` (N m, or N with lever-arm weights)."""
+        return math.hypot(self.weights[0] * self.M_b, self.weights[1] * self.M_t)
+
+    @property
+    def active_limit(self) -> str | None:
+        """The active limits joined by ``' and '``, or None."""
+        return " and ".join(self.active_limits) or None
+
+
+def _limit(field: str, value) -> float:
+    if value is None:
+        return math.inf
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{field} must be a number, got {value!r}") from None
+    if math.isnan(x) or x < 0.0:
+        raise ValueError(f"{field} must be a non-negative number (or None for no limit), got {value!r}")
+    return x
+
+
+def _min_over(objective, constraints, tol: float, grid: int = _GRID):
+    """Exact min of ``objective(psi)`` over ``{psi in [0, pi/2] : h(psi) <= 0 for h in constraints}``.
+
+    The feasible set is a union of intervals whose ends are roots of the h's,
+    bracketed on a grid and refined with Brent's method; on each interval the
+    minimum is at an end or at an interior stationary point, bracketed on a
+    grid and refined by bounded Brent minimisation.  ``tol`` (same units as h)
+    absorbs the root-finder's last bit when testing a root for feasibility.
+    Returns (value, psi) or None when the set is empty.
+    """
+    psi = np.linspace(0.0, _HALF_PI, grid + 1)
+    breaks = [0.0, _HALF_PI]
+    for h in constraints:
+        v = h(psi)
+        for i in np.flatnonzero(np.sign(v[:-1]) * np.sign(v[1:]) < 0):
+            breaks.append(brentq(h, psi[i], psi[i + 1], xtol=1e-15, rtol=4 * np.finfo(float).eps))
+        breaks.extend(psi[1:-1][v[1:-1] == 0.0])
+    breaks = np.unique(breaks)
+
+    def ok(p):
+        return all(h(np.asarray(p)) <= tol for h in constraints)
+
+    best = None
+
+    def consider(p, margin=0.0):
+        nonlocal best
+        val = float(objective(np.asarray(p)))
+        if best is None or val < best[0] * (1.0 - margin):
+            best = (val, float(p))
+
+    for p in breaks:
+        if ok(p):
+            consider(p)
+    # An interior point must beat the interval ends by more than rounding: at a
+    # flat minimum on an end (e.g. pure bending on the von Mises ellipse) the
+    # minimiser only locates psi to ~sqrt(eps), and the end is the exact answer.
+    interior_margin = 1e-12
+    for a, b in zip(breaks[:-1], breaks[1:], strict=True):
+        if b - a <= 0.0 or not ok(0.5 * (a + b)):
+            continue
+        sub = np.linspace(a, b, max(9, int(grid * (b - a) / _HALF_PI) + 2))
+        f = objective(sub)
+        # Discrete local minima, the ends included: a minimum in an end cell
+        # shows only as a falling end sample.
+        for i in range(len(sub)):
+            lo, hi = max(i - 1, 0), min(i + 1, len(sub) - 1)
+            if f[i] <= f[lo] and f[i] <= f[hi]:
+                res = minimize_scalar(
+                    objective, bounds=(sub[lo], sub[hi]), method="bounded",
+                    options={"xatol": 1e-14},
+                )
+                consider(res.x, interior_margin)
+                consider(sub[i], interior_margin)
+    return best
+
+
+def _boundary_functions(g):
+    def r(psi):
+        return 1.0 / g(_cos(psi), _sin(psi))
+
+    def mb(psi):
+        return r(psi) * _cos(psi)
+
+    def mt(psi):
+        return r(psi) * _sin(psi)
+
+    return r, mb, mt
+
+
+def _solve_boundary(g, B, T, weights=(1.0, 1.0)):
+    """Eq. (9) for any homogeneous index g: (M_b, M_t, B_req, T_req) with NaNs when infeasible.
+
+    The objective is ``r(psi) * ||(w_b cos psi, w_t sin psi)||``, the weighted norm
+    of the boundary point (the paper's norm for unit weights).
+    """
+    r, mb, mt = _boundary_functions(g)
+    tol = 1e-12 * float(r(np.asarray(0.0)))
+    w_b, w_t = weights
+
+    def objective(psi):
+        return r(psi) * np.hypot(w_b * _cos(psi), w_t * _sin(psi))
+
+    def within_b(p):
+        return mb(p) - B
+
+    def within_t(p):
+        return mt(p) - T
+
+    cons = ([within_b] if math.isfinite(B) else []) + ([within_t] if math.isfinite(T) else [])
+    best = _min_over(objective, cons, tol)
+    if best is not None:
+        p = np.asarray(best[1])
+        return float(mb(p)), float(mt(p)), None, None
+    # Infeasible: the smallest M_b,max with M_t <= T, and the smallest M_t,max with M_b <= B.
+    b_req = _min_over(mb, [within_t], tol)[0]
+    t_req = _min_over(mt, [within_b], tol)[0]
+    return math.nan, math.nan, b_req, t_req
+
+
+def _solve_closed_form(criterion, A, B, T):
+    """Eq. (9) in closed form for von Mises (ellipse) and the paper's modified Mohr (parabola).
+
+    Along both boundaries the norm grows as M_b falls, so the optimum is the
+    largest admissible M_b, ``min(A, B)``, provided the matching M_t fits under T.
+    """
+    if criterion == "von_mises":  # M_b^2 + (3/4) M_t^2 = A^2
+
+        def mt_of(mb):
+            return math.sqrt(max(4.0 / 3.0 * (A * A - mb * mb), 0.0))
+
+        def mb_of(mt):
+            return math.sqrt(max(A * A - 0.75 * mt * mt, 0.0))
+
+    else:  # M_t^2 = 4 A (A - M_b)
+
+        def mt_of(mb):
+            return 2.0 * math.sqrt(max(A * (A - mb), 0.0))
+
+        def mb_of(mt):
+            return max(A - mt * mt / (4.0 * A), 0.0)
+
+    mb = min(A, B)
+    mt = mt_of(mb)
+    if mt <= T * (1 + 1e-12):
+        return mb, mt, None, None
+    return math.nan, math.nan, mb_of(T), mt_of(B)
+
+
+def failure_wrench(
+    material: Material,
+    section,
+    length: float,
+    max_deflection: float | None = None,
+    max_bend_angle: float | None = None,
+    max_twist: float | None = None,
+    *,
+    criterion: str | None = None,
+    stiffness_section: str = "virtual",
+    method: str = "auto",
+    weights: tuple[float, float] | None = None,
+) -> FailureWrench:
+    """Eq. (9): the smallest-norm ``w_y = [0, 0, 0, M_b, 0, M_t]`` that fails the object within the limits.
+
+    minimise ``||(M_b, M_t)||`` subject to ``delta(M_b) <= Delta``,
+    ``theta(M_t) <= Theta``, ``M_b, M_t >= 0`` and failure of the virtual
+    cylinder (``g >= 1``; the paper's strict inequality has its infimum on the
+    boundary, which is what is returned).
+
+    Parameters
+    ----------
+    material : Material
+    section : section object
+        Its virtual cylinder carries the stresses (assumption 3).
+    length : float
+        Beam length l (m) between grasp and failure point, eq. (7)-(8); the
+        paper does not give it (see :data:`DEFAULT_BEAM_LENGTH`).
+    max_deflection : float, optional
+        Delta read as a tip deflection (m): ``M_b <= Delta k_n = 2 E I Delta / l^2``.
+    max_bend_angle : float, optional
+        Delta read as the tip slope under an end moment (rad):
+        ``M_b <= Delta E I / l``.  Both may be given; the tighter one binds.
+    max_twist : float, optional
+        Theta (rad): ``M_t <= Theta k_t = Theta R P / l``.
+    criterion : str, optional
+        One of :data:`CRITERIA`; default von Mises for ductile, the paper's
+        modified Mohr for brittle materials.
+    stiffness_section : {'virtual', 'real'}
+        Whose I and torsion constant set the stiffnesses: the virtual
+        cylinder's (the paper's) or the real section's (safer for the motion
+        limits, since the real object is less stiff).
+    method : {'auto', 'closed_form', 'boundary'}
+        ``'closed_form'`` (von Mises, modified Mohr), ``'boundary'`` (the 1-D
+        root-finding solver, any criterion); ``'auto'`` picks the closed form
+        when there is one.
+    weights : (float, float), optional
+        Minimise ``||(w_b M_b, w_t M_t)||`` instead of the paper's
+        ``||(M_b, M_t)||``.  With ``(1 / bending lever, 1 / twisting lever)``
+        (1/m) the objective is the contact force the hand must apply, which is
+        what makes torsion attractive when the fruit offers a long lever
+        (§III.D, Fig. 4).  Uses the boundary solver.
+
+    Returns
+    -------
+    FailureWrench
+        With ``feasible=False`` and the smallest relaxations when no wrench fails
+        the object within the limits.
+
+    Examples
+    --------
+    >>> from fracgrasp.sections import CircularSection
+    >>> steel = Material("steel", "ductile", 207e9, yield_strength=220e6, poisson_ratio=0.292)
+    >>> w = failure_wrench(steel, CircularSection(0.003), 0.005, max_bend_angle=math.radians(60))
+    >>> w.mode, round(w.M_b, 4), w.M_t, w.active_limits  # S_y pi c^3 / 4, pure bending
+    ('bending', 4.6653, 0.0, ())
+    >>> w = failure_wrench(steel, CircularSection(0.003), 0.1, max_bend_angle=0.02)
+    >>> w.mode, w.active_limit, round(w.M_b, 4), round(w.M_t, 4)
+    ('combined', 'max_bend_angle', 2.6338, 4.4464)
+    >>> w = failure_wrench(steel, CircularSection(0.003), 0.1, max_bend_angle=0.02, max_twist=0.01)
+    >>> w.feasible, round(math.degrees(w.required_max_twist), 2)
+    (False, 2.5)
+    """
+    criterion = _check_criterion(material, criterion)
+    length = _positive_length(length)
+    if method not in ("auto", "closed_form", "boundary"):
+        raise ValueError(f"method must be 'auto', 'closed_form' or 'boundary', got {method!r}")
+    if weights is None:
+        weights = (1.0, 1.0)
+    else:
+        try:
+            weights = (float(weights[0]), float(weights[1]))
+        except (TypeError, ValueError, IndexError):
+            raise ValueError(f"weights must be two positive numbers, got {weights!r}") from None
+        if not all(math.isfinite(w) and w > 0.0 for w in weights) or len(weights) != 2:
+            raise ValueError(f"weights must be two positive finite numbers, got {weights!r}")
+    unit_weights = weights[0] == weights[1]
+    if method == "closed_form" and criterion == "shigley_modified_mohr":
+        raise ValueError(f"method='closed_form' has no closed form for criterion {criterion!r}")
+    if method == "closed_form" and not unit_weights:
+        raise ValueError(f"method='closed_form' needs equal weights, got weights={weights!r}")
+    d_max = _limit("max_deflection", max_deflection)
+    a_max = _limit("max_bend_angle", max_bend_angle)
+    t_max = _limit("max_twist", max_twist)
+
+    I = _bending_I(section, stiffness_section)  # noqa: E741 - the paper's symbol
+    EI = material.E * I
+    k_n = 2.0 * EI / length**2
+    b_from_d = d_max * k_n if math.isfinite(d_max) else math.inf
+    b_from_a = a_max * EI / length if math.isfinite(a_max) else math.inf
+    B = min(b_from_d, b_from_a)
+    k_t = None
+    if material.R is not None:
+        k_t = material.R * _torsion_J(section, stiffness_section) / length
+    elif math.isfinite(t_max):
+        raise ValueError(
+            f"max_twist needs shear_modulus or poisson_ratio, got None (material {material.name!r})"
+        )
+    T = t_max * k_t if math.isfinite(t_max) else math.inf
+
+    g = _moment_index(material, section, criterion)
+    A = float(1.0 / g(1.0, 0.0))
+    A_t = float(1.0 / g(0.0, 1.0))
+    closed = method == "closed_form" or (
+        method == "auto" and criterion != "shigley_modified_mohr" and unit_weights
+    )
+    if closed:
+        M_b, M_t, b_req, t_req = _solve_closed_form(criterion, A, B, T)
+    else:
+        M_b, M_t, b_req, t_req = _solve_boundary(g, B, T, weights)
+
+    given = tuple(
+        name
+        for name, v in (("max_deflection", d_max), ("max_bend_angle", a_max), ("max_twist", t_max))
+        if math.isfinite(v)
+    )
+    feasible = b_req is None
+    if feasible:
+        norm = math.hypot(M_b, M_t)
+        if M_t <= _REL_TOL * norm:
+            M_t, mode = 0.0, "bending"
+        elif M_b <= _REL_TOL * norm:
+            M_b, mode = 0.0, "torsion"
+        else:
+            mode = "combined"
+        active = []
+        if math.isfinite(b_from_d) and M_b >= b_from_d * (1 - 1e-7) and M_b < A * (1 - 1e-9):
+            active.append("max_deflection")
+        if math.isfinite(b_from_a) and M_b >= b_from_a * (1 - 1e-7) and M_b < A * (1 - 1e-9):
+            active.append("max_bend_angle")
+        if math.isfinite(T) and M_t > 0.0 and M_t >= T * (1 - 1e-7):
+            active.append("max_twist")
+        active = tuple(active)
+        defl, slope = M_b / k_n, M_b * length / EI
+        twist = M_t / k_t if k_t is not None else None
+        req = (None, None, None)
+    else:
+        mode, active = None, given
+        defl = slope = twist = None
+        req = (b_req / k_n, b_req * length / EI, t_req / k_t)
+    return FailureWrench(
+        M_b=float(M_b),
+        M_t=float(M_t),
+        mode=mode,
+        feasible=feasible,
+        active_limits=active,
+        criterion=criterion,
+        M_b_max=float(B),
+        M_t_max=float(T),
+        pure_bending_moment=A,
+        pure_torsion_moment=A_t,
+        deflection=defl,
+        bend_angle=slope,
+        twist=twist,
+        required_max_deflection=req[0],
+        required_max_bend_angle=req[1],
+        required_max_twist=req[2],
+        length=length,
+        weights=weights,
+    )
+
+
+# --------------------------------------------------------------------------- the paper's tasks
+
+_PAPER_OBJECTS = ("steel", "wood", "tomato")
+
+
+def _check_object(name: str) -> str:
+    if name not in _PAPER_OBJECTS:
+        raise ValueError(f"name must be one of {_PAPER_OBJECTS}, got {name!r}")
+    return name
+
+
+def paper_beam_length(name: str) -> float:
+    """Beam length l (m) used for paper object ``name``.
+
+    Steel 5 mm and Wood 30 mm: the grasp-to-failure lever arms of §V.B.3
+    (``paper.MAX_ARM_M``); Tomato: :data:`DEFAULT_BEAM_LENGTH` (not in the paper).
+
+    Examples
+    --------
+    >>> [paper_beam_length(n) for n in ("steel", "wood", "tomato")]
+    [0.005, 0.03, 0.01]
+    """
+    return paper.MAX_ARM_M.get(_check_object(name), DEFAULT_BEAM_LENGTH)
+
+
+def paper_motion_limits(name: str) -> tuple[float, float]:
+    """(Delta, Theta) of §V.B.3 for paper object ``name``, converted from degrees to rad.
+
+    Examples
+    --------
+    >>> [round(math.degrees(v), 6) for v in paper_motion_limits("tomato")]
+    [20.0, 40.0]
+    """
+    lim = paper.MOTION_LIMITS_DEG[_check_object(name)]
+    return math.radians(lim["Delta"]), math.radians(lim["Theta"])
+
+
+def paper_failure_wrench(
+    name: str,
+    length: float | None = None,
+    reading: str = "bend_angle",
+    **kwargs,
+) -> FailureWrench:
+    """Eq. (9) for paper object ``name`` with Table 1 and the §V.B.3 limits.
+
+    Parameters
+    ----------
+    name : {'steel', 'wood', 'tomato'}
+    length : float, optional
+        Beam length (m); default :func:`paper_beam_length`.
+    reading : {'bend_angle', 'chord_angle'}
+        How the paper's Delta (quoted in degrees) is read: as the tip slope
+        (``max_bend_angle = Delta``), or as the angle the tip deflection
+        subtends at the failure point (``max_deflection = l tan Delta``).
+    **kwargs
+        Passed to :func:`failure_wrench` (``criterion``, ``stiffness_section``, ...).
+
+    Examples
+    --------
+    >>> w = paper_failure_wrench("steel")
+    >>> w.mode, round(w.M_b, 3)
+    ('bending', 4.665)
+    """
+    from .materials import load_materials
+
+    name = _check_object(name)
+    length = paper_beam_length(name) if length is None else _positive_length(length)
+    delta, theta = paper_motion_limits(name)
+    if reading == "bend_angle":
+        limits = {"max_bend_angle": delta}
+    elif reading == "chord_angle":
+        limits = {"max_deflection": length * math.tan(delta)}
+    else:
+        raise ValueError(f"reading must be 'bend_angle' or 'chord_angle', got {reading!r}")
+    return failure_wrench(
+        load_materials()[name], paper_section(name), length, max_twist=theta, **limits, **kwargs
+    )

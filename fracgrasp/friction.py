@@ -3,16 +3,64 @@
 The model is ``||f_t|| = u^T M u ||f_n||`` for a unit sliding direction ``u``
 in the contact's tangent plane, with ``M = [[mxx, mxy], [mxy, myy]]``.
 Directions are angles in radians from the contact frame's tangent-x axis.
+
+Writing ``a = (mxx + myy) / 2``, ``b = sqrt(((mxx - myy) / 2)^2 + mxy^2)``
+and ``phi0`` for the direction of largest friction, the polar curve of the
+model is ``r(phi) = a + b cos 2(phi - phi0)``, with principal coefficients
+``mu_max = a + b`` and ``mu_min = a - b`` (the eigenvalues of ``M``).
+
+Convexity
+---------
+A friction limit set must be convex, and the set bounded by ``r(phi)`` is not
+always.  A polar curve is convex where ``r^2 + 2 r'^2 - r r'' >= 0``.  With
+``c = cos 2(phi - phi0)`` this is ``a^2 + 6 a b c + 8 b^2 - 3 b^2 c^2``, a
+concave function of ``c`` whose minimum over ``[-1, 1]`` is at ``c = -1``
+(the low-friction direction): ``(a - b)(a - 5 b)``.  So for a positive definite
+``M`` the curve is convex iff ``a >= 5 b``, i.e. iff
+``mu_max / mu_min <= 6 / 4 = 1.5`` (:data:`CONVEXITY_RATIO_LIMIT`).  Table 2's
+Tomato has ``mu_max / mu_min ~ 1.98``: its curve is dented around the
+low-friction direction, and the paper's pyramid (generators on the curve) then
+has a hull that claims more friction than the model allows there.
+:func:`friction_pyramid` offers both that pyramid (``kind='paper'``) and a
+conservative one (``kind='conservative'``) whose hull never exceeds the curve.
 """
 
 from __future__ import annotations
 
+import csv
+import functools
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
-__all__ = ["AnisotropicFriction", "as_friction"]
+from . import paths
+
+__all__ = [
+    "AnisotropicFriction",
+    "CONVEXITY_RATIO_LIMIT",
+    "ConvexityReport",
+    "FrictionPyramid",
+    "TABLE2_FILE",
+    "as_friction",
+    "friction_pyramid",
+    "hull_radial_function",
+    "load_friction_table",
+    "pyramid_overclaim",
+]
+
+CONVEXITY_RATIO_LIMIT: float = 1.5
+"""Largest ``mu_max / mu_min`` for which the polar curve ``u^T M u`` bounds a convex set.
+
+Derived in the module docstring: convex iff ``a >= 5 b``, i.e. ``(a + b) / (a - b) <= 3 / 2``.
+"""
+
+TABLE2_FILE: str = "friction_table2.csv"
+"""File name in ``data/`` of Table 2 (the ground truth of the simulated rig)."""
+
+_UNIT_TOL = 1e-12
+"""Relative tolerance under which a hull/curve ratio counts as 1 (floating-point noise)."""
 
 
 def _check_finite(name: str, value: float) -> float:
@@ -20,6 +68,104 @@ def _check_finite(name: str, value: float) -> float:
     if not math.isfinite(value):
         raise ValueError(f"{name} must be finite, got {value!r}")
     return value
+
+
+@dataclass(frozen=True)
+class ConvexityReport:
+    """Whether the polar curve ``r(phi) = u^T M u`` bounds a convex set, and by how much not.
+
+    Attributes
+    ----------
+    convex : bool
+        True iff ``ratio <= limit``.
+    ratio : float
+        ``mu_max / mu_min`` (``inf`` when ``mu_min <= 0``).
+    limit : float
+        :data:`CONVEXITY_RATIO_LIMIT` (1.5).
+    hull_overclaim : float
+        ``max_phi rho_H(phi) / r(phi)`` where ``rho_H`` is the radial function of
+        the convex hull of the curve: the worst over-claim of *any* pyramid with
+        generators on the curve, reached as ``n_sides -> inf``.  1 when convex.
+    worst_direction_rad : float
+        Direction of that worst over-claim (the low-friction direction), in ``[0, pi)``.
+    """
+
+    convex: bool
+    ratio: float
+    limit: float
+    hull_overclaim: float
+    worst_direction_rad: float
+
+    def __str__(self) -> str:
+        state = "convex" if self.convex else "NOT convex"
+        return (
+            f"{state}: mu_max/mu_min = {self.ratio:.4f} (limit {self.limit}); hull of the curve "
+            f"over-claims by up to {100 * (self.hull_overclaim - 1):.2f}% at "
+            f"{math.degrees(self.worst_direction_rad):.1f} deg"
+        )
+
+
+@dataclass(frozen=True, eq=False)
+class FrictionPyramid:
+    """Eq. (11): an ``n_sides``-sided friction pyramid and which construction made it.
+
+    Attributes
+    ----------
+    friction : AnisotropicFriction
+        The model the pyramid approximates.
+    n_sides : int
+        Number of generators.
+    kind : str
+        ``'paper'`` (tangential parts on the curve, as eq. (11) is used in the
+        paper) or ``'conservative'`` (shrunk so the hull never exceeds the curve).
+    generators : ndarray, shape (n_sides, 3)
+        Rows ``[t_x, t_y, 1]`` in the contact frame (tangent x, tangent y, inward
+        normal); each generator has unit normal component.
+    shrink : ndarray, shape (n_sides,)
+        Factor applied to each paper generator's tangential part (all 1 for
+        ``'paper'``, and for ``'conservative'`` whenever the paper pyramid does not
+        over-claim; otherwise below 1 only near the dent of the curve).
+    paper_overclaim : float
+        ``max_phi rho_paper(phi) / u^T M u`` of the *paper* pyramid's hull, computed
+        exactly edge by edge (1 when it never over-claims).
+    worst_direction_rad : float
+        Direction in ``[0, 2 pi)`` where the paper pyramid over-claims most.
+    """
+
+    friction: AnisotropicFriction
+    n_sides: int
+    kind: str
+    generators: np.ndarray = field(repr=False)
+    shrink: np.ndarray = field(repr=False)
+    paper_overclaim: float
+    worst_direction_rad: float
+
+    def __post_init__(self) -> None:
+        if self.kind not in ("paper", "conservative"):
+            raise ValueError(f"kind must be 'paper' or 'conservative', got {self.kind!r}")
+        gens = np.array(self.generators, dtype=float)
+        if gens.shape != (self.n_sides, 3):
+            raise ValueError(f"generators must have shape ({self.n_sides}, 3), got {gens.shape}")
+        shrink = np.array(self.shrink, dtype=float)
+        if shrink.shape != (self.n_sides,) or not np.all((shrink > 0) & (shrink <= 1)):
+            raise ValueError(f"shrink must be {self.n_sides} factors in (0, 1], got {shrink!r}")
+        gens.setflags(write=False)
+        shrink.setflags(write=False)
+        object.__setattr__(self, "generators", gens)
+        object.__setattr__(self, "shrink", shrink)
+
+    @property
+    def conservative(self) -> bool:
+        """True when the hull never exceeds the model (always for ``'conservative'``)."""
+        return self.kind == "conservative" or self.paper_overclaim <= 1.0
+
+    def radial(self, direction_rad) -> np.ndarray:
+        """Tangential reach of the pyramid's hull at unit normal force in direction(s) ``direction_rad``."""
+        return hull_radial_function(self.generators[:, :2], direction_rad)
+
+    def overclaim(self, direction_rad) -> np.ndarray:
+        """Ratio ``hull reach / u^T M u`` per direction (> 1 means the pyramid allows more than the model)."""
+        return self.radial(direction_rad) / self.friction.mu(direction_rad)
 
 
 @dataclass(frozen=True)
@@ -37,6 +183,8 @@ class AnisotropicFriction:
     >>> f = AnisotropicFriction(0.2, 0.0, 0.3)
     >>> float(f.mu(0.0)), round(float(f.mu(np.pi / 2)), 12)
     (0.2, 0.3)
+    >>> [round(float(v), 12) for v in f.principal_coefficients]
+    [0.2, 0.3]
     """
 
     mxx: float
@@ -65,6 +213,33 @@ class AnisotropicFriction:
             raise ValueError(f"mu must be non-negative, got {mu!r}")
         return cls(mu, 0.0, mu)
 
+    @classmethod
+    def from_matrix(cls, matrix) -> AnisotropicFriction:
+        """Build from a symmetric 2 x 2 matrix ``M``."""
+        m = np.asarray(matrix, dtype=float)
+        if m.shape != (2, 2):
+            raise ValueError(f"matrix must be 2 x 2, got shape {m.shape}")
+        if not np.isclose(m[0, 1], m[1, 0], rtol=1e-9, atol=1e-12):
+            raise ValueError(f"matrix must be symmetric, got off-diagonal {m[0, 1]!r} != {m[1, 0]!r}")
+        return cls(m[0, 0], 0.5 * (m[0, 1] + m[1, 0]), m[1, 1])
+
+    @classmethod
+    def from_principal(cls, mu_max: float, mu_min: float, max_direction_rad: float) -> AnisotropicFriction:
+        """Model with principal coefficients ``mu_max >= mu_min >= 0`` and largest friction at ``max_direction_rad``.
+
+        Examples
+        --------
+        >>> f = AnisotropicFriction.from_principal(0.4, 0.2, 0.3)
+        >>> round(float(f.mu(0.3)), 12), round(float(f.mu(0.3 + np.pi / 2)), 12)
+        (0.4, 0.2)
+        """
+        mu_max, mu_min = _check_finite("mu_max", mu_max), _check_finite("mu_min", mu_min)
+        if not mu_max >= mu_min >= 0:
+            raise ValueError(f"need mu_max >= mu_min >= 0, got mu_max={mu_max!r}, mu_min={mu_min!r}")
+        c, s = math.cos(max_direction_rad), math.sin(max_direction_rad)
+        v = np.array([[c, -s], [s, c]])
+        return cls.from_matrix(v @ np.diag([mu_max, mu_min]) @ v.T)
+
     @property
     def matrix(self) -> np.ndarray:
         """The 2 x 2 symmetric matrix M of eq. (10)."""
@@ -75,6 +250,43 @@ class AnisotropicFriction:
         phi = np.asarray(direction_rad, dtype=float)
         c, s = np.cos(phi), np.sin(phi)
         return self.mxx * c * c + 2.0 * self.mxy * c * s + self.myy * s * s
+
+    # -- principal axes -------------------------------------------------------------
+    @property
+    def _ab(self) -> tuple[float, float]:
+        """``(a, b)`` of ``r(phi) = a + b cos 2(phi - phi0)``."""
+        return 0.5 * (self.mxx + self.myy), math.hypot(0.5 * (self.mxx - self.myy), self.mxy)
+
+    @property
+    def principal_coefficients(self) -> tuple[float, float]:
+        """``(mu_min, mu_max)``: the eigenvalues of M, the extreme values of ``mu(u)``."""
+        a, b = self._ab
+        return a - b, a + b
+
+    @property
+    def principal_directions(self) -> tuple[float, float]:
+        """``(phi_min, phi_max)`` in ``[0, pi)`` (rad): directions of least and largest friction.
+
+        For an isotropic model (no preferred direction) this is ``(pi/2, 0)``.
+        """
+        phi_max = 0.5 * math.atan2(2.0 * self.mxy, self.mxx - self.myy) % math.pi
+        return (phi_max + 0.5 * math.pi) % math.pi, phi_max
+
+    @property
+    def min_eigenvalue(self) -> float:
+        """Smallest eigenvalue of M (``mu_min``)."""
+        return self.principal_coefficients[0]
+
+    @property
+    def is_positive_definite(self) -> bool:
+        """True iff M is positive definite (friction strictly positive in every direction)."""
+        return self.min_eigenvalue > 0.0
+
+    @property
+    def anisotropy_ratio(self) -> float:
+        """``mu_max / mu_min`` (``inf`` when M is not positive definite)."""
+        lo, hi = self.principal_coefficients
+        return hi / lo if lo > 0 else math.inf
 
     def rotated(self, angle_rad: float) -> AnisotropicFriction:
         """The same model seen from a frame rotated by ``angle_rad``: ``M' = R^T M R``.
@@ -87,6 +299,37 @@ class AnisotropicFriction:
         m = rot.T @ self.matrix @ rot
         return AnisotropicFriction(m[0, 0], 0.5 * (m[0, 1] + m[1, 0]), m[1, 1])
 
+    # -- convexity and pyramids -----------------------------------------------------------
+    def convexity(self) -> ConvexityReport:
+        """Convexity of the polar curve ``u^T M u`` (see the module docstring for the 1.5 limit).
+
+        The hull over-claim is closed-form: for ``a < 5 b`` the convex hull of the
+        curve is cut by the bitangent normal to the low-friction direction, at
+        distance ``h = max_t (a + b - 2 b sin^2 t) sin t = (2/3)(a + b) sqrt((a + b) / (6 b))``
+        from the origin, where the curve has radius ``a - b``: ``h / (a - b)``.
+
+        Examples
+        --------
+        >>> print(AnisotropicFriction(0.1749, 0.0272, 0.3322).convexity())  # Table 2, Tomato
+        NOT convex: mu_max/mu_min = 1.9772 (limit 1.5); hull of the curve over-claims by up to 8.25% at 170.5 deg
+        """
+        if not self.is_positive_definite:
+            raise ValueError(f"convexity needs a positive definite M, got min eigenvalue {self.min_eigenvalue!r}")
+        a, b = self._ab
+        ratio = self.anisotropy_ratio
+        phi_min, _ = self.principal_directions
+        convex = a >= 5.0 * b * (1.0 - _UNIT_TOL)  # the threshold itself is (marginally) convex
+        if convex:
+            overclaim = 1.0
+        else:
+            h = (2.0 / 3.0) * (a + b) * math.sqrt((a + b) / (6.0 * b))
+            overclaim = max(1.0, h / (a - b))
+        return ConvexityReport(convex, ratio, CONVEXITY_RATIO_LIMIT, overclaim, phi_min)
+
+    def friction_pyramid(self, n_sides: int, conservative: bool = False) -> FrictionPyramid:
+        """Eq. (11) pyramid with its provenance; see :func:`friction_pyramid`."""
+        return friction_pyramid(self, n_sides, conservative=conservative)
+
     def pyramid(self, n_sides: int, conservative: bool = False) -> np.ndarray:
         """Eq. (11): generators of the ``n_sides``-sided friction pyramid, shape ``(n_sides, 3)``.
 
@@ -94,16 +337,16 @@ class AnisotropicFriction:
         inward normal): each generator has unit normal component.  With
         ``conservative=False`` the tangential parts lie on the polar curve
         ``mu(phi_k) [cos phi_k, sin phi_k]`` at ``phi_k = 2 pi k / n_sides``
-        (the paper's pyramid).
+        (the paper's pyramid).  With ``conservative=True`` they are scaled by the
+        exact factor that keeps the hull inside the curve (1 for a convex curve).
+        Use :meth:`friction_pyramid` to keep the record of which one was used.
+
+        Examples
+        --------
+        >>> AnisotropicFriction.isotropic(0.5).pyramid(4).round(12)[:, :2].tolist()
+        [[0.5, 0.0], [0.0, 0.5], [-0.5, 0.0], [-0.0, -0.5]]
         """
-        n_sides = int(n_sides)
-        if n_sides < 3:
-            raise ValueError(f"n_sides must be at least 3, got {n_sides}")
-        phi = 2.0 * np.pi * np.arange(n_sides) / n_sides
-        r = self.mu(phi)
-        if conservative:
-            raise NotImplementedError("conservative pyramid: see issue 3")
-        return np.column_stack([r * np.cos(phi), r * np.sin(phi), np.ones(n_sides)])
+        return self.friction_pyramid(n_sides, conservative=conservative).generators.copy()
 
 
 def as_friction(friction) -> AnisotropicFriction:
@@ -113,3 +356,286 @@ def as_friction(friction) -> AnisotropicFriction:
     if isinstance(friction, (int, float, np.floating, np.integer)) and not isinstance(friction, bool):
         return AnisotropicFriction.isotropic(float(friction))
     raise TypeError(f"friction must be an AnisotropicFriction or a float mu, got {type(friction).__name__}")
+
+
+# -- geometry of pyramid hulls ---------------------------------------------------------------
+def _hull_edges(points: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Counter-clockwise hull of 2-D ``points`` that contains the origin: vertex indices,
+    vertices, and the edge lines ``n_e . x = h_e`` (unit normals ``n_e``, offsets ``h_e > 0``)."""
+    pts = np.asarray(points, dtype=float)
+    # Andrew's monotone chain: robust for the few generators of a pyramid.
+    order = np.lexsort((pts[:, 1], pts[:, 0]))
+
+    def cross(o, a, b):
+        return (pts[a, 0] - pts[o, 0]) * (pts[b, 1] - pts[o, 1]) - (pts[a, 1] - pts[o, 1]) * (pts[b, 0] - pts[o, 0])
+
+    lower: list[int] = []
+    for q in order:
+        while len(lower) >= 2 and cross(lower[-2], lower[-1], q) <= 0:
+            lower.pop()
+        lower.append(int(q))
+    upper: list[int] = []
+    for q in order[::-1]:
+        while len(upper) >= 2 and cross(upper[-2], upper[-1], q) <= 0:
+            upper.pop()
+        upper.append(int(q))
+    idx = np.array(lower[:-1] + upper[:-1])
+    hull = pts[idx]
+    d = np.roll(hull, -1, axis=0) - hull
+    normals = np.column_stack([d[:, 1], -d[:, 0]])
+    normals /= np.linalg.norm(normals, axis=1, keepdims=True)
+    h = np.einsum("ij,ij->i", normals, hull)
+    if len(hull) < 3 or np.any(h <= 0):
+        raise ValueError("the pyramid's tangential hull must contain the origin strictly inside")
+    return idx, hull, np.column_stack([normals, h])
+
+
+def hull_radial_function(points, direction_rad) -> np.ndarray:
+    """Radial function of the convex hull of 2-D ``points`` (origin inside): its reach along ``direction_rad``.
+
+    For the hull ``{x : n_e . x <= h_e}`` the reach along ``u`` is
+    ``1 / max_e (n_e . u / h_e)``.
+
+    Examples
+    --------
+    >>> square = [[1, 0], [0, 1], [-1, 0], [0, -1]]
+    >>> round(float(hull_radial_function(square, np.pi / 4)), 12)  # edge midpoint
+    0.707106781187
+    """
+    _, _, lines = _hull_edges(np.asarray(points, dtype=float))
+    phi = np.asarray(direction_rad, dtype=float)
+    u = np.stack([np.cos(phi), np.sin(phi)], axis=-1)
+    support = (u @ lines[:, :2].T) / lines[:, 2]
+    return 1.0 / support.max(axis=-1)
+
+
+def _edge_min_q(friction: AnisotropicFriction, normal: np.ndarray, a0: float, span: float):
+    """Exact minimum of ``q(phi) = (n . u(phi)) mu(phi)`` over ``phi in [a0, a0 + span]``.
+
+    ``q`` is a trigonometric polynomial of degree 3; its critical points are the
+    unit-circle roots ``z = e^{i phi}`` of a degree-6 polynomial.  Returns ``(q_min, phi_at_min)``.
+    """
+    e = complex(normal[0], -normal[1])  # n . u = Re(e e^{i phi})
+    big_b = complex(0.5 * (friction.mxx - friction.myy), -friction.mxy)  # mu = a + Re(B e^{2 i phi})
+    a = 0.5 * (friction.mxx + friction.myy)
+    cos_part = np.array([e.conjugate() / 2, 0, e / 2])  # k = -1..1
+    mu_part = np.array([big_b.conjugate() / 2, 0, a, 0, big_b / 2])  # k = -2..2
+    c = np.convolve(cos_part, mu_part)  # k = -3..3
+    k = np.arange(-3, 4)
+    deriv = 1j * k * c  # coefficient of z^(k+3) in z^3 q'(phi)
+    candidates = [a0, a0 + span]
+    if np.any(np.abs(deriv) > 0):
+        roots = np.roots(deriv[::-1])
+        for z in roots:
+            if abs(abs(z) - 1.0) < 1e-3:  # off-circle roots are not critical points; extra candidates are harmless
+                t = (np.angle(z) - a0) % (2 * np.pi)
+                if t <= span:
+                    candidates.append(a0 + t)
+    phis = np.array(candidates)
+    q = (normal[0] * np.cos(phis) + normal[1] * np.sin(phis)) * friction.mu(phis)
+    i = int(np.argmin(q))
+    return float(q[i]), float(phis[i] % (2 * np.pi))
+
+
+def _hull_worst_ratio(friction: AnisotropicFriction, points: np.ndarray) -> tuple[float, float]:
+    """``max_phi rho_hull(phi) / mu(phi)`` computed exactly edge by edge, and where it is reached."""
+    _, hull, lines = _hull_edges(points)
+    worst, where = -np.inf, 0.0
+    for i in range(len(hull)):
+        p, q = hull[i], hull[(i + 1) % len(hull)]
+        a0 = math.atan2(p[1], p[0])
+        span = (math.atan2(q[1], q[0]) - a0) % (2 * math.pi)
+        qmin, phi = _edge_min_q(friction, lines[i, :2], a0, span)
+        ratio = lines[i, 2] / qmin
+        if ratio > worst:
+            worst, where = ratio, phi
+    return float(worst), where
+
+
+def friction_pyramid(friction, n_sides: int, conservative: bool = False) -> FrictionPyramid:
+    """Eq. (11): the ``n_sides``-sided pyramid of a friction model, paper or conservative.
+
+    The paper's pyramid puts generator ``k`` at ``phi_k = 2 pi k / n_sides`` on the
+    curve: ``[mu(phi_k) cos phi_k, mu(phi_k) sin phi_k, 1]``.  Its hull (the polygon of
+    tangential parts at unit normal force) is checked against ``u^T M u`` exactly,
+    edge by edge: along an edge ``n_e . x = h_e`` the ratio of hull to curve is
+    ``h_e / ((n_e . u) mu(u))``, whose maximum over the edge's angular span is found
+    from the roots of a degree-6 polynomial (no grid).  The conservative pyramid
+    keeps the directions ``phi_k`` and shrinks the generators as little as possible
+    (an LP in their reciprocal radii, cut at each edge's exact worst angle; only
+    generators near the dent of a non-convex curve move); for a convex
+    curve chords between curve points lie inside it, every ratio is 1 and the two
+    pyramids coincide.
+
+    Parameters
+    ----------
+    friction : AnisotropicFriction or float
+        Model (positive definite) or Coulomb ``mu``.
+    n_sides : int
+        Number of generators (>= 3).
+    conservative : bool
+        Return the conservative pyramid instead of the paper's.
+
+    Examples
+    --------
+    >>> tomato = AnisotropicFriction(0.1749, 0.0272, 0.3322)
+    >>> pyr = friction_pyramid(tomato, 15, conservative=True)
+    >>> pyr.kind, pyr.paper_overclaim > 1, bool(pyr.overclaim(np.linspace(0, 7, 999)).max() <= 1)
+    ('conservative', True, True)
+    """
+    friction = as_friction(friction)
+    n_sides = int(n_sides)
+    if n_sides < 3:
+        raise ValueError(f"n_sides must be at least 3, got {n_sides}")
+    return _friction_pyramid_cached(friction, n_sides, bool(conservative))
+
+
+@functools.lru_cache(maxsize=1024)
+def _friction_pyramid_cached(friction: AnisotropicFriction, n_sides: int, conservative: bool) -> FrictionPyramid:
+    # Planners ask for the same few pyramids thousands of times; the result is immutable.
+    if not friction.is_positive_definite:
+        raise ValueError(
+            f"a friction pyramid needs a positive definite M, got min eigenvalue {friction.min_eigenvalue!r}"
+        )
+    phi = 2.0 * np.pi * np.arange(n_sides) / n_sides
+    r = friction.mu(phi)
+    tangential = np.column_stack([r * np.cos(phi), r * np.sin(phi)])
+    worst, where = _hull_worst_ratio(friction, tangential)
+    if worst <= 1.0 + _UNIT_TOL:
+        worst = 1.0
+    shrink = np.ones(n_sides)
+    if conservative and worst > 1.0:
+        shrink = _conservative_shrink(friction, phi)
+    gens = np.column_stack([shrink[:, None] * tangential, np.ones(n_sides)])
+    kind = "conservative" if conservative else "paper"
+    return FrictionPyramid(friction, n_sides, kind, gens, shrink, worst, where)
+
+
+_MAX_CUTS = 200
+"""Cutting-plane rounds of the conservative-pyramid LP (it converges in a handful)."""
+
+
+def _chord_worst(friction: AnisotropicFriction, p: np.ndarray, q: np.ndarray) -> tuple[float, float]:
+    """Exact ``max rho_chord / mu`` over the angular span of the chord ``p -> q`` (ccw), and where."""
+    d = q - p
+    normal = np.array([d[1], -d[0]]) / math.hypot(d[0], d[1])
+    h = float(normal @ p)
+    a0 = math.atan2(p[1], p[0])
+    span = (math.atan2(q[1], q[0]) - a0) % (2 * math.pi)
+    qmin, phi = _edge_min_q(friction, normal, a0, span)
+    return h / qmin, phi
+
+
+def _conservative_shrink(friction: AnisotropicFriction, phi: np.ndarray) -> np.ndarray:
+    """Per-generator factors of the largest conservative pyramid with generators at ``phi``.
+
+    In reciprocal radii ``w_k = 1 / r_k`` everything is linear: along the chord
+    between generators ``k`` and ``k + 1`` (angles ``phi_k < phi < phi_{k+1}``,
+    spacing ``D``) the reach is ``rho`` with
+    ``sin D / rho(phi) = sin(phi_{k+1} - phi) w_k + sin(phi - phi_k) w_{k+1}``, so
+    "chord inside the curve" is ``... >= sin D / mu(phi)`` for every ``phi`` of the
+    span, and "vertex k convex" is
+    ``w_k sin 2D <= sin D (w_{k-1} + w_{k+1})``.  Minimising ``sum w_k`` under these
+    is a semi-infinite LP, solved by cutting planes: each round adds, for every
+    chord that still leaves the curve, the constraint at its exact worst angle
+    (:func:`_edge_min_q`).  A final uniform factor (the exact worst hull ratio of
+    the result, 1 up to rounding) makes the guarantee unconditional.
+    """
+    from scipy.optimize import linprog
+
+    n = len(phi)
+    dphi = 2 * math.pi / n
+    mu_k = friction.mu(phi)
+    rows, rhs = [], []
+    if n >= 5:  # for n = 3, 4 every polygon with these vertex directions is convex
+        for k in range(n):
+            row = np.zeros(n)
+            row[k] = math.sin(2 * dphi)
+            row[(k - 1) % n] -= math.sin(dphi)
+            row[(k + 1) % n] -= math.sin(dphi)
+            rows.append(row)
+            rhs.append(0.0)
+
+    def cut(k: int, angle: float) -> None:
+        row = np.zeros(n)
+        t = (angle - phi[k]) % (2 * math.pi)
+        row[k] -= math.sin(dphi - t)
+        row[(k + 1) % n] -= math.sin(t)
+        rows.append(row)
+        rhs.append(-math.sin(dphi) / float(friction.mu(angle)))
+
+    for k in range(n):
+        cut(k, phi[k] + 0.5 * dphi)
+    w = 1.0 / mu_k
+    for _ in range(_MAX_CUTS):
+        res = linprog(
+            np.ones(n), A_ub=np.array(rows), b_ub=np.array(rhs),
+            bounds=list(zip(1.0 / mu_k, [None] * n, strict=True)), method="highs",
+            options={"primal_feasibility_tolerance": 1e-10},
+        )
+        if not res.success:  # pragma: no cover - the uniformly shrunk pyramid is always feasible
+            raise RuntimeError(f"conservative pyramid LP failed: {res.message}")
+        w = res.x
+        pts = (1.0 / w)[:, None] * np.column_stack([np.cos(phi), np.sin(phi)])
+        added = False
+        for k in range(n):
+            ratio, angle = _chord_worst(friction, pts[k], pts[(k + 1) % n])
+            if ratio > 1.0 + 1e-10:
+                cut(k, angle)
+                added = True
+        if not added:
+            break
+    shrink = np.minimum((1.0 / w) / mu_k, 1.0)
+    shrink[shrink > 1.0 - 1e-7] = 1.0  # LP round-off: these generators sit on the curve
+    unit = np.column_stack([np.cos(phi), np.sin(phi)])
+    for _ in range(3):  # undo LP round-off hull edge by hull edge (scaling both ends fixes a chord)
+        pts = (shrink * mu_k)[:, None] * unit
+        idx, _, _ = _hull_edges(pts)
+        factors = np.ones(n)
+        for i, j in zip(idx, np.roll(idx, -1), strict=True):
+            ratio, _ = _chord_worst(friction, pts[i], pts[j])
+            if ratio > 1.0 + _UNIT_TOL:
+                factors[i] = min(factors[i], 1.0 / ratio)
+                factors[j] = min(factors[j], 1.0 / ratio)
+        shrink *= factors
+    worst, _ = _hull_worst_ratio(friction, (shrink * mu_k)[:, None] * unit)
+    if worst > 1.0 + _UNIT_TOL:
+        shrink = shrink / worst
+    return shrink
+
+
+def pyramid_overclaim(friction, n_sides: int, direction_rad, conservative: bool = False) -> np.ndarray:
+    """Direction by direction: ``hull reach / u^T M u`` of the (paper or conservative) pyramid.
+
+    Values above 1 are directions where the pyramid admits a tangential force the
+    model of eq. (10) does not; below 1 it under-uses friction.
+
+    Examples
+    --------
+    >>> steel = AnisotropicFriction(0.2031, -0.0073, 0.2106)
+    >>> bool(np.all(pyramid_overclaim(steel, 15, np.linspace(0, 2 * np.pi, 721)) <= 1 + 1e-12))
+    True
+    """
+    return friction_pyramid(friction, n_sides, conservative).overclaim(direction_rad)
+
+
+def load_friction_table(path: str | Path | None = None) -> dict[str, AnisotropicFriction]:
+    """Table 2 of the paper: ``{material: AnisotropicFriction}`` from ``data/friction_table2.csv``.
+
+    Examples
+    --------
+    >>> load_friction_table()["tomato"].mxy
+    0.0272
+    """
+    path = Path(path) if path is not None else paths.data_path(TABLE2_FILE)
+    with open(path, newline="") as fh:
+        rows = list(csv.DictReader(line for line in fh if not line.lstrip().startswith("#")))
+    table = {}
+    for i, row in enumerate(rows, start=1):
+        try:
+            table[row["material"].strip().lower()] = AnisotropicFriction(
+                float(row["mxx"]), float(row["mxy"]), float(row["myy"])
+            )
+        except (KeyError, ValueError) as exc:
+            raise ValueError(f"{path}: data row {i}: {exc}") from exc
+    return table

@@ -1,3 +1,549 @@
-"""Placeholder: being written."""
+"""Identification of the anisotropic friction model (eq. 10) from sliding data: Table 2, Fig. 8.
 
-__all__: list[str] = []
+Eq. (10) is linear in the three coefficients: with ``c = cos theta``, ``s = sin theta``
+for the sliding direction ``theta``,
+
+    ``f_t = f_n (mxx c^2 + 2 mxy c s + myy s^2)``,
+
+so ``(mxx, mxy, myy)`` follow from (weighted) linear least squares on the design
+rows ``f_n [c^2, 2 c s, s^2]``.  Because ``mu(theta) = mu(theta + pi)``, only
+directions modulo 180 deg count, and three distinct ones are needed: a quadratic
+form in ``u`` has three degrees of freedom.
+
+:func:`fit_friction` returns a :class:`FrictionFit` (the model plus residuals,
+R^2, standard errors, t-intervals, optional bootstrap intervals, which
+estimator and whether the positive-definite constraint was active);
+:func:`validate_friction` compares a fit's predictions with held-out data, as
+the paper's Fig. 8(d)-(f) does at a new direction and doubled normal force.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .friction import AnisotropicFriction
+
+__all__ = [
+    "DIRECTION_TOL_RAD",
+    "FrictionFit",
+    "FrictionValidation",
+    "HUBER_C",
+    "PD_FLOOR",
+    "distinct_directions",
+    "fit_friction",
+    "fit_friction_table",
+    "validate_friction",
+    "validate_friction_table",
+]
+
+PARAMETER_NAMES = ("mxx", "mxy", "myy")
+
+DIRECTION_TOL_RAD: float = math.radians(0.5)
+"""Two sliding directions closer than this (modulo pi) count as the same direction.
+
+Half a degree: far below the spacing a person would type for a rig run
+(the paper's directions are 15-45 deg apart) and above commanded-angle jitter.
+"""
+
+PD_FLOOR: float = 1e-6
+"""Smallest eigenvalue the positive-definite constrained fit may return.
+
+Strictly positive so that friction pyramids of the result exist; small against
+any physical friction coefficient (~0.1).
+"""
+
+HUBER_C: float = 1.345
+"""Huber tuning constant (in robust standard deviations): 95 % efficiency under Gaussian noise."""
+
+_IRLS_MAX_ITER = 100
+
+
+def distinct_directions(directions_rad, tol_rad: float = DIRECTION_TOL_RAD) -> np.ndarray:
+    """The distinct sliding directions modulo pi, in ``[0, pi)``, merged within ``tol_rad``.
+
+    Examples
+    --------
+    >>> np.degrees(distinct_directions(np.radians([30, 210, 90, 270, 135]))).round(1).tolist()
+    [30.0, 90.0, 135.0]
+    """
+    phi = np.sort(np.mod(np.asarray(directions_rad, dtype=float).ravel(), np.pi))
+    if phi.size == 0:
+        return phi
+    groups = [[phi[0]]]
+    for p in phi[1:]:
+        if p - groups[-1][-1] > tol_rad:
+            groups.append([p])
+        else:
+            groups[-1].append(p)
+    if len(groups) > 1 and (groups[0][0] + np.pi) - groups[-1][-1] <= tol_rad:  # wrap at pi
+        groups[0] = [g - np.pi for g in groups.pop()] + groups[0]
+    return np.array([np.mod(np.mean(g), np.pi) for g in groups])
+
+
+def _group_index(directions_rad: np.ndarray, centres: np.ndarray) -> np.ndarray:
+    d = np.mod(directions_rad[:, None] - centres[None, :] + 0.5 * np.pi, np.pi) - 0.5 * np.pi
+    return np.argmin(np.abs(d), axis=1)
+
+
+def _design(directions_rad: np.ndarray, normal_forces: np.ndarray) -> np.ndarray:
+    c, s = np.cos(directions_rad), np.sin(directions_rad)
+    return normal_forces[:, None] * np.column_stack([c * c, 2.0 * c * s, s * s])
+
+
+@dataclass(frozen=True, eq=False)
+class FrictionFit:
+    """Result of :func:`fit_friction`: the identified model of eq. (10) and its statistics.
+
+    Attributes
+    ----------
+    friction : AnisotropicFriction
+        The identified model.
+    params : ndarray, shape (3,)
+        ``(mxx, mxy, myy)``.
+    covariance : ndarray, shape (3, 3)
+        Parameter covariance ``sigma^2 (X^T W X)^-1`` of the (free, weighted) fit.
+    std_errors : ndarray, shape (3,)
+        Square roots of the covariance diagonal.
+    intervals : ndarray, shape (3, 2)
+        Student-t intervals at ``confidence`` with ``dof`` degrees of freedom.
+    bootstrap_intervals : ndarray, shape (3, 2), or None
+        Percentile intervals from a bootstrap stratified by direction.
+    confidence : float
+        Level of both intervals.
+    residuals : ndarray
+        ``f_t - f_n u^T M u`` per sample (N).
+    r_squared : float
+        Weighted coefficient of determination of ``f_t``.
+    sigma : float
+        Residual standard deviation of the weighted model (N for ``'absolute'``,
+        dimensionless for ``'relative'``).
+    dof : int
+        ``n_samples - 3``.
+    method : str
+        ``'ols'`` or ``'huber'`` (iteratively reweighted least squares).
+    weighting : str
+        ``'absolute'`` (equal weights on ``f_t``) or ``'relative'`` (weights
+        ``1 / f_n^2``: noise proportional to the normal force).
+    constrained : bool
+        True when the free fit was not positive definite and the returned model
+        is the positive-definite constrained least-squares fit (its ``params``;
+        ``covariance`` and the t-intervals then describe the free fit).
+    free_params : ndarray, shape (3,)
+        The unconstrained estimate.
+    robust_weights : ndarray
+        Final Huber weights per sample (all 1 for ``'ols'``).
+    directions_rad : ndarray
+        The distinct directions (mod pi) the data covered.
+    n_samples : int
+        Number of samples used.
+    mean_normal_force : float
+        Mean ``f_n`` of the data (N), for judging extrapolation in force.
+    """
+
+    friction: AnisotropicFriction
+    params: np.ndarray = field(repr=False)
+    covariance: np.ndarray = field(repr=False)
+    std_errors: np.ndarray = field(repr=False)
+    intervals: np.ndarray = field(repr=False)
+    bootstrap_intervals: np.ndarray | None = field(repr=False)
+    confidence: float
+    residuals: np.ndarray = field(repr=False)
+    r_squared: float
+    sigma: float
+    dof: int
+    method: str
+    weighting: str
+    constrained: bool
+    free_params: np.ndarray = field(repr=False)
+    robust_weights: np.ndarray = field(repr=False)
+    directions_rad: np.ndarray = field(repr=False)
+    n_samples: int
+    mean_normal_force: float
+
+    def __post_init__(self) -> None:
+        if self.method not in ("ols", "huber"):
+            raise ValueError(f"method must be 'ols' or 'huber', got {self.method!r}")
+        if self.weighting not in ("absolute", "relative"):
+            raise ValueError(f"weighting must be 'absolute' or 'relative', got {self.weighting!r}")
+        if not 0.0 < self.confidence < 1.0:
+            raise ValueError(f"confidence must be in (0, 1), got {self.confidence!r}")
+        for name in ("params", "covariance", "std_errors", "intervals", "residuals", "free_params",
+                     "robust_weights", "directions_rad"):
+            arr = np.array(getattr(self, name), dtype=float)
+            arr.setflags(write=False)
+            object.__setattr__(self, name, arr)
+
+    def predict(self, directions_rad, normal_forces) -> np.ndarray:
+        """Predicted ``||f_t||`` (N) at sliding direction(s) (rad) and normal force(s) (N), eq. (10)."""
+        return np.asarray(normal_forces, dtype=float) * self.friction.mu(directions_rad)
+
+    def prediction_interval(self, directions_rad, normal_forces, confidence: float | None = None):
+        """``(low, high)`` for a *new* measurement of ``||f_t||`` (N): parameter plus noise variance."""
+        from scipy import stats
+
+        conf = self.confidence if confidence is None else float(confidence)
+        phi, fn = np.broadcast_arrays(np.asarray(directions_rad, dtype=float), np.asarray(normal_forces, dtype=float))
+        phi, fn = np.atleast_1d(phi), np.atleast_1d(fn)
+        x = _design(phi.ravel(), fn.ravel())
+        noise_var = self.sigma**2 * (fn.ravel() ** 2 if self.weighting == "relative" else 1.0)
+        var = np.einsum("ij,jk,ik->i", x, self.covariance, x) + noise_var
+        t = stats.t.ppf(0.5 + 0.5 * conf, self.dof)
+        mid = x @ self.params
+        half = t * np.sqrt(var)
+        return (mid - half).reshape(phi.shape), (mid + half).reshape(phi.shape)
+
+    def summary(self):
+        """A pandas table: estimate, standard error and intervals per coefficient."""
+        import pandas as pd
+
+        pct = f"{100 * self.confidence:g}%"
+        data = {
+            "estimate": self.params,
+            "std_error": self.std_errors,
+            f"t_low_{pct}": self.intervals[:, 0],
+            f"t_high_{pct}": self.intervals[:, 1],
+        }
+        if self.bootstrap_intervals is not None:
+            data[f"boot_low_{pct}"] = self.bootstrap_intervals[:, 0]
+            data[f"boot_high_{pct}"] = self.bootstrap_intervals[:, 1]
+        return pd.DataFrame(data, index=list(PARAMETER_NAMES))
+
+
+@dataclass(frozen=True, eq=False)
+class FrictionValidation:
+    """Result of :func:`validate_friction`: predictions against held-out measurements.
+
+    Attributes
+    ----------
+    directions_rad, normal_forces, measured, predicted : ndarray
+        The held-out samples (rad, N, N) and the model's prediction (N).
+    error : ndarray
+        ``predicted - measured`` (N).
+    relative_error : ndarray
+        ``error / measured``.
+    rmse : float
+        Root-mean-square error (N).
+    max_abs_error : float
+        Largest ``|error|`` (N).
+    mean_relative_error : float
+        Mean of ``|relative_error|``.
+    unseen : ndarray of bool
+        True where the direction is not one of the fit's directions (mod pi).
+    normal_force_ratio : float
+        Mean validation ``f_n`` over the fit's mean ``f_n`` (nan for a bare model).
+    coverage : float
+        Fraction of measurements inside the fit's prediction interval (nan for a bare model).
+    """
+
+    directions_rad: np.ndarray = field(repr=False)
+    normal_forces: np.ndarray = field(repr=False)
+    measured: np.ndarray = field(repr=False)
+    predicted: np.ndarray = field(repr=False)
+    error: np.ndarray = field(repr=False)
+    relative_error: np.ndarray = field(repr=False)
+    rmse: float
+    max_abs_error: float
+    mean_relative_error: float
+    unseen: np.ndarray = field(repr=False)
+    normal_force_ratio: float
+    coverage: float
+
+
+def _as_samples(directions_rad, normal_forces, tangential_forces):
+    phi = np.asarray(directions_rad, dtype=float).ravel()
+    fn = np.asarray(normal_forces, dtype=float).ravel()
+    ft = np.asarray(tangential_forces, dtype=float).ravel()
+    if not (phi.shape == fn.shape == ft.shape):
+        raise ValueError(
+            f"directions_rad, normal_forces and tangential_forces must have the same length, "
+            f"got {phi.size}, {fn.size}, {ft.size}"
+        )
+    for name, arr in (("directions_rad", phi), ("normal_forces", fn), ("tangential_forces", ft)):
+        bad = np.flatnonzero(~np.isfinite(arr))
+        if bad.size:
+            raise ValueError(f"{name} must be finite, got {arr[bad[0]]!r} at index {bad[0]}")
+    if np.any(fn <= 0):
+        i = int(np.flatnonzero(fn <= 0)[0])
+        raise ValueError(f"normal_forces must be positive (N), got {fn[i]!r} at index {i}")
+    if np.any(ft < 0):
+        i = int(np.flatnonzero(ft < 0)[0])
+        raise ValueError(f"tangential_forces must be non-negative magnitudes (N), got {ft[i]!r} at index {i}")
+    return phi, fn, ft
+
+
+def _wls(x: np.ndarray, y: np.ndarray, w: np.ndarray) -> np.ndarray:
+    sw = np.sqrt(w)
+    beta, *_ = np.linalg.lstsq(x * sw[:, None], y * sw, rcond=None)
+    return beta
+
+
+def _huber_irls(x, y, w0, c):
+    """Huber M-estimate by IRLS; scale from the MAD of the weighted residuals."""
+    beta = _wls(x, y, w0)
+    rw = np.ones_like(y)
+    for _ in range(_IRLS_MAX_ITER):
+        r = (y - x @ beta) * np.sqrt(w0)
+        scale = 1.4826 * np.median(np.abs(r - np.median(r)))
+        if scale <= 0:
+            break
+        z = np.abs(r) / scale
+        rw = np.where(z <= c, 1.0, c / np.maximum(z, 1e-300))
+        new = _wls(x, y, w0 * rw)
+        if np.allclose(new, beta, rtol=1e-12, atol=1e-15):
+            beta = new
+            break
+        beta = new
+    return beta, rw
+
+
+def _pd_constrained(x, y, w, floor):
+    """Weighted least squares over ``M >= floor I`` (a small SDP, solved with cvxpy)."""
+    import cvxpy as cp
+
+    m = cp.Variable(3)
+    mat = cp.bmat([[m[0], m[1]], [m[1], m[2]]])
+    sw = np.sqrt(w)
+    # Scale the objective: forces of ~1 N give sums of squares of ~1e-4.
+    scale = 1.0 / max(float(np.sum(w * y * y)), 1e-300)
+    prob = cp.Problem(
+        cp.Minimize(scale * cp.sum_squares(cp.multiply(sw, x @ m - y))),
+        [mat >> floor * np.eye(2)],
+    )
+    prob.solve(solver=cp.CLARABEL)
+    if m.value is None:  # pragma: no cover - the feasible set is never empty
+        raise RuntimeError(f"positive-definite constrained fit failed: {prob.status}")
+    beta = np.array(m.value, dtype=float)
+    # Clean up solver tolerance so the model is PD to the stated floor.
+    fm = AnisotropicFriction(max(beta[0], 0.0), beta[1], max(beta[2], 0.0))
+    if fm.min_eigenvalue < floor:
+        lo, hi = fm.principal_coefficients
+        _, phi_max = fm.principal_directions
+        fm = AnisotropicFriction.from_principal(max(hi, floor), floor, phi_max)
+        beta = np.array([fm.mxx, fm.mxy, fm.myy])
+    return beta
+
+
+def fit_friction(
+    directions_rad,
+    normal_forces,
+    tangential_forces,
+    *,
+    weighting: str = "absolute",
+    robust: bool = False,
+    huber_c: float = HUBER_C,
+    positive_definite: bool = True,
+    confidence: float = 0.95,
+    n_bootstrap: int = 0,
+    seed: int | None = None,
+    direction_tol_rad: float = DIRECTION_TOL_RAD,
+) -> FrictionFit:
+    """Identify ``M`` of eq. (10) from sliding samples ``(theta, f_n, ||f_t||)`` (Table 2).
+
+    Parameters
+    ----------
+    directions_rad : array_like
+        Sliding direction of each sample in the contact frame (rad).
+    normal_forces : array_like
+        Normal force of each sample (N, > 0).
+    tangential_forces : array_like
+        Magnitude of the friction force of each sample (N, >= 0).
+    weighting : {'absolute', 'relative'}
+        ``'absolute'``: ordinary least squares on ``f_t`` (equal noise on every
+        sample).  ``'relative'``: weights ``1 / f_n^2`` (noise proportional to the
+        normal force, e.g. patch-to-patch friction variation); equivalent to a fit
+        of ``f_t / f_n = u^T M u``.
+    robust : bool
+        Huber M-estimation by iteratively reweighted least squares, for chattering
+        or slipping samples; standard errors then use the final weights.
+    huber_c : float
+        Huber threshold in robust standard deviations (:data:`HUBER_C`).
+    positive_definite : bool
+        When the free estimate is not positive definite (min eigenvalue below
+        :data:`PD_FLOOR`), return the constrained least-squares fit over
+        ``M >= PD_FLOOR I`` instead (``constrained=True``).
+    confidence : float
+        Level of the t- and bootstrap intervals.
+    n_bootstrap : int
+        Bootstrap resamples (0 for none).  Samples are resampled with replacement
+        within each direction, so that every resample can be fitted.
+    seed : int or None
+        Seed of the bootstrap's ``numpy`` Generator.
+    direction_tol_rad : float
+        Directions closer than this modulo pi count as one (:data:`DIRECTION_TOL_RAD`).
+
+    Raises
+    ------
+    ValueError
+        With fewer than three distinct directions modulo 180 deg, mismatched or
+        non-finite inputs, non-positive normal forces or negative tangential ones.
+
+    Examples
+    --------
+    >>> theta = np.radians([30, 90, 135, 30, 90, 135])
+    >>> fn = np.array([1, 1, 1, 2, 2, 2.0])
+    >>> truth = AnisotropicFriction(0.2031, -0.0073, 0.2106)
+    >>> fit = fit_friction(theta, fn, fn * truth.mu(theta))
+    >>> np.allclose(fit.params, [0.2031, -0.0073, 0.2106], atol=1e-12), fit.constrained
+    (True, False)
+    """
+    phi, fn, ft = _as_samples(directions_rad, normal_forces, tangential_forces)
+    if weighting not in ("absolute", "relative"):
+        raise ValueError(f"weighting must be 'absolute' or 'relative', got {weighting!r}")
+    if n_bootstrap < 0:
+        raise ValueError(f"n_bootstrap must be >= 0, got {n_bootstrap!r}")
+    centres = distinct_directions(phi, direction_tol_rad)
+    if centres.size < 3:
+        raise ValueError(
+            "fit_friction needs samples in at least 3 distinct sliding directions modulo 180 deg "
+            "(theta and theta + 180 deg give the same u^T M u, and M has 3 coefficients); got "
+            f"{centres.size}: {np.degrees(centres).round(2).tolist()} deg"
+        )
+    x = _design(phi, fn)
+    w0 = 1.0 / fn**2 if weighting == "relative" else np.ones_like(fn)
+
+    def estimate(xs, ys, ws):
+        if robust:
+            return _huber_irls(xs, ys, ws, huber_c)
+        return _wls(xs, ys, ws), np.ones_like(ys)
+
+    beta, rw = estimate(x, ft, w0)
+    w = w0 * rw
+    dof = phi.size - 3
+    resid_w = (ft - x @ beta) * np.sqrt(w)
+    sigma = math.sqrt(float(resid_w @ resid_w) / dof) if dof > 0 else math.nan
+    xtwx = x.T @ (x * w[:, None])
+    cov = sigma**2 * np.linalg.inv(xtwx) if dof > 0 else np.full((3, 3), np.nan)
+    se = np.sqrt(np.diag(cov))
+
+    from scipy import stats
+
+    t = stats.t.ppf(0.5 + 0.5 * confidence, dof) if dof > 0 else math.nan
+    intervals = np.column_stack([beta - t * se, beta + t * se])
+
+    free = beta.copy()
+    constrained = False
+    free_min_eig = 0.5 * (free[0] + free[2]) - math.hypot(0.5 * (free[0] - free[2]), free[1])
+    if positive_definite and free_min_eig < PD_FLOOR:
+        beta = _pd_constrained(x, ft, w, PD_FLOOR)
+        constrained = True
+    elif free[0] < 0 or free[2] < 0:
+        raise ValueError(
+            f"the free fit has mxx={free[0]!r}, myy={free[2]!r}: a negative friction coefficient; "
+            "use positive_definite=True"
+        )
+
+    boot = None
+    if n_bootstrap > 0:
+        rng = np.random.default_rng(seed)
+        groups = [np.flatnonzero(g == _group_index(phi, centres)) for g in range(centres.size)]
+        draws = np.empty((n_bootstrap, 3))
+        for b in range(n_bootstrap):
+            idx = np.concatenate([rng.choice(g, size=g.size, replace=True) for g in groups])
+            draws[b], _ = estimate(x[idx], ft[idx], w0[idx])
+        alpha = 0.5 * (1.0 - confidence)
+        boot = np.quantile(draws, [alpha, 1.0 - alpha], axis=0).T
+
+    resid = ft - x @ beta
+    ybar = np.sum(w * ft) / np.sum(w)
+    ss_tot = float(np.sum(w * (ft - ybar) ** 2))
+    r2 = 1.0 - float(np.sum(w * resid**2)) / ss_tot if ss_tot > 0 else math.nan
+    friction = AnisotropicFriction(beta[0], beta[1], beta[2])
+    return FrictionFit(
+        friction=friction,
+        params=beta,
+        covariance=cov,
+        std_errors=se,
+        intervals=intervals,
+        bootstrap_intervals=boot,
+        confidence=float(confidence),
+        residuals=resid,
+        r_squared=r2,
+        sigma=sigma,
+        dof=dof,
+        method="huber" if robust else "ols",
+        weighting=weighting,
+        constrained=constrained,
+        free_params=free,
+        robust_weights=rw,
+        directions_rad=centres,
+        n_samples=int(phi.size),
+        mean_normal_force=float(fn.mean()),
+    )
+
+
+def validate_friction(
+    model, directions_rad, normal_forces, tangential_forces, *, direction_tol_rad: float = DIRECTION_TOL_RAD
+) -> FrictionValidation:
+    """Fig. 8(d)-(f): compare predictions of a fit (or a bare model) with held-out measurements.
+
+    Parameters
+    ----------
+    model : FrictionFit or AnisotropicFriction
+        A fit (gives prediction intervals, the fitted directions and forces) or a model.
+    directions_rad, normal_forces, tangential_forces : array_like
+        Held-out samples (rad, N, N), e.g. a new direction at twice the normal force.
+
+    Examples
+    --------
+    >>> truth = AnisotropicFriction(0.2, 0.0, 0.3)
+    >>> v = validate_friction(truth, [np.pi / 3], [2.0], [2.0 * truth.mu(np.pi / 3)])
+    >>> round(v.rmse, 12)
+    0.0
+    """
+    phi, fn, ft = _as_samples(directions_rad, normal_forces, tangential_forces)
+    if isinstance(model, FrictionFit):
+        friction = model.friction
+        d = np.mod(phi[:, None] - model.directions_rad[None, :] + 0.5 * np.pi, np.pi) - 0.5 * np.pi
+        unseen = np.all(np.abs(d) > direction_tol_rad, axis=1)
+        ratio = float(fn.mean() / model.mean_normal_force)
+        lo, hi = model.prediction_interval(phi, fn)
+        coverage = float(np.mean((ft >= lo) & (ft <= hi)))
+    elif isinstance(model, AnisotropicFriction):
+        friction = model
+        unseen = np.ones(phi.size, dtype=bool)
+        ratio = coverage = math.nan
+    else:
+        raise TypeError(f"model must be a FrictionFit or an AnisotropicFriction, got {type(model).__name__}")
+    pred = fn * friction.mu(phi)
+    err = pred - ft
+    with np.errstate(divide="ignore", invalid="ignore"):
+        rel = np.where(ft > 0, err / ft, np.nan)
+    return FrictionValidation(
+        directions_rad=phi,
+        normal_forces=fn,
+        measured=ft,
+        predicted=pred,
+        error=err,
+        relative_error=rel,
+        rmse=float(np.sqrt(np.mean(err**2))),
+        max_abs_error=float(np.max(np.abs(err))),
+        mean_relative_error=float(np.nanmean(np.abs(rel))),
+        unseen=unseen,
+        normal_force_ratio=ratio,
+        coverage=coverage,
+    )
+
+
+def _table_samples(table):
+    for col in ("direction_deg", "normal_N", "tangential_N"):
+        if col not in table:
+            raise ValueError(f"table must have a {col!r} column (see fracgrasp.sliding_table), got {list(table.columns)}")
+    return np.radians(np.asarray(table["direction_deg"], dtype=float)), table["normal_N"], table["tangential_N"]
+
+
+def fit_friction_table(table, **kwargs) -> FrictionFit:
+    """:func:`fit_friction` on the rows of :func:`fracgrasp.sliding_table` (one point per slide segment).
+
+    ``weighting`` defaults to ``'relative'`` here: segment means scatter in
+    proportion to the normal force (patch-to-patch friction variation).
+    """
+    kwargs.setdefault("weighting", "relative")
+    return fit_friction(*_table_samples(table), **kwargs)
+
+
+def validate_friction_table(model, table, **kwargs) -> FrictionValidation:
+    """:func:`validate_friction` on the rows of :func:`fracgrasp.sliding_table`."""
+    return validate_friction(model, *_table_samples(table), **kwargs)

@@ -1,3 +1,505 @@
-"""Placeholder: being written."""
+"""The grasp planner of §V.B.3 (Fig. 9): object models, candidate grasps, Q maps, a recommendation.
 
-__all__: list[str] = []
+Objects are approximate boundary representations, as the paper uses:
+
+* :class:`Beam` -- fixed at its lower end, axis along +z, the failure point O
+  on the axis at ``z = 0``; a circular or square profile.
+* :class:`Fruit` -- a body (sphere, or spheroid with a polar semi-axis)
+  hanging from its stem; O is where the stem fails (the top of the stem, at
+  the origin), the stem runs down -z to the calyx and the body hangs below it.
+
+Candidates are two opposed fingers (the CRS gripper) with flat pads:
+
+* a **site** -- where the fingers close: on a beam or a stem at distance ``l``
+  from O (the lever arm, up to the §V.B.3 maximum: 5 mm Steel, 30 mm Wood), or
+  on the fruit body through its centre at elevation ``beta`` of the closing axis;
+* an **azimuth** ``psi`` of the closing axis about the object's axis;
+* a **roll** of the gripper about its closing axis.  For point contacts roll
+  moves no contact; it turns the pads' friction axes against the object.  The
+  Table 2 models were identified with the gripper's own fingers, so M is
+  attached to the pad: at roll 0 the pad's x axis is the object's axis (z)
+  projected on the pad.
+
+The contact normals are the pad normals (for a flat pad on a corner of the
+square beam too).  The task of each map is the failure wrench at O with only
+the **moments prescribed** (``components='moment'``): the support (the clamp,
+the plant) reacts whatever force comes with it, so a push at arm ``l``
+bends the beam with ``M_b = F l`` -- the leverage the paper's conclusions
+rest on.  (With all six rows prescribed a pure couple would be asked for and
+the arm would not matter.)
+
+Q maps are computed with :func:`fracgrasp.fast_max_wrench` (hulls shared by
+candidates that differ by a rotation about O), with one HiGHS LP per
+candidate and task (``method='lp'``), or with cvxpy (``method='cvxpy'``);
+grasps with actuator limits always use the LPs.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from dataclasses import dataclass
+
+import numpy as np
+
+from .friction import AnisotropicFriction, as_friction
+from .grasp import Contact, Grasp
+from .quality import fast_max_wrench, force_program, max_wrench, max_wrench_cvxpy
+from .wrench_space import components_rows, force_closure, wrench_scaling
+
+__all__ = [
+    "Beam",
+    "Fruit",
+    "GraspSite",
+    "QualityMap",
+    "Recommendation",
+    "beam_quality_map",
+    "quality_map",
+]
+
+
+@dataclass(frozen=True)
+class GraspSite:
+    """Where two fingers close, in the grasp's canonical frame.
+
+    The canonical frame has x along the closing axis, z the pad reference axis
+    (roll 0), origin at the grasp centre.  ``contacts`` are the two contact
+    points there (finger 1 on +x, pushing -x); ``center`` and ``frame`` place
+    the grasp at azimuth 0 in O's coordinates (other azimuths rotate it about z).
+
+    Attributes
+    ----------
+    part : str
+        ``'beam'``, ``'stem'`` or ``'body'``.
+    parameter : float
+        Distance from O (m) on a beam/stem, elevation of the closing axis (rad) on a body.
+    contacts : ndarray (2, 3)
+    center : ndarray (3,)
+    frame : ndarray (3, 3)
+        Columns: closing axis, y, pad reference axis, at azimuth 0.
+    """
+
+    part: str
+    parameter: float
+    contacts: np.ndarray
+    center: np.ndarray
+    frame: np.ndarray
+
+    def placement(self, azimuth_rad: float) -> tuple[np.ndarray, np.ndarray]:
+        """``(R, t)`` of the grasp at this azimuth (a rotation about the object's z axis through O)."""
+        c, s = math.cos(azimuth_rad), math.sin(azimuth_rad)
+        rz = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+        return rz @ self.frame, rz @ self.center
+
+    def canonical_grasp(self, friction, roll_rad: float, **grasp_kwargs) -> Grasp:
+        """The two-contact grasp in the canonical frame, pads turned by ``roll_rad``."""
+        # roll turns the pad axis about the closing axis x_c: z_c -> cos(roll) z_c - sin(roll) y_c
+        ref = np.array([0.0, -math.sin(roll_rad), math.cos(roll_rad)])
+        p1, p2 = self.contacts
+        return Grasp((Contact(p1, [-1.0, 0.0, 0.0], ref, friction), Contact(p2, [1.0, 0.0, 0.0], ref, friction)),
+                     **grasp_kwargs)
+
+    def world_grasp(self, friction, azimuth_rad: float, roll_rad: float, **grasp_kwargs) -> Grasp:
+        """The candidate grasp in O's coordinates."""
+        R, t = self.placement(azimuth_rad)
+        return self.canonical_grasp(friction, roll_rad, **grasp_kwargs).moved(R, t)
+
+
+def _positive(name: str, value) -> float:
+    v = float(value)
+    if not (math.isfinite(v) and v > 0):
+        raise ValueError(f"{name} must be positive and finite, got {value!r}")
+    return v
+
+
+def _axis_site(part: str, distance: float, z: float, half_width: float, offset: float = 0.0) -> GraspSite:
+    frame = np.eye(3)  # closing along x at azimuth 0, pad reference along the object's axis z
+    contacts = np.array([[half_width, offset, 0.0], [-half_width, -offset, 0.0]])
+    return GraspSite(part, float(distance), contacts, np.array([0.0, 0.0, z]), frame)
+
+
+@dataclass(frozen=True)
+class Beam:
+    """A beam fixed at its lower end, axis +z, failure point O at the origin (§V, Steel and Wood).
+
+    Parameters
+    ----------
+    profile : {'circle', 'square'}
+    size : float
+        Radius (circle) or side (square), m.
+    length : float
+        Length above O available for grasping, m.
+    name : str
+
+    Examples
+    --------
+    >>> beam = Beam("circle", 0.003, 0.005)
+    >>> [round(s.parameter, 4) for s in beam.sites(3)]
+    [0.0017, 0.0033, 0.005]
+    """
+
+    profile: str
+    size: float
+    length: float
+    name: str = "beam"
+
+    def __post_init__(self) -> None:
+        if self.profile not in ("circle", "square"):
+            raise ValueError(f"profile must be 'circle' or 'square', got {self.profile!r}")
+        object.__setattr__(self, "size", _positive("size", self.size))
+        object.__setattr__(self, "length", _positive("length", self.length))
+
+    def support(self, azimuth_rad: float) -> tuple[float, float]:
+        """Pad contact on the profile for a closing axis at ``azimuth_rad``: (half-width, lateral offset).
+
+        A circle touches on the axis line; a square's flat pad touches a corner
+        (or a face, taken at its middle, when the axis is normal to it).
+        """
+        if self.profile == "circle":
+            return self.size, 0.0
+        h = self.size / 2
+        corners = np.array([[h, h], [-h, h], [-h, -h], [h, -h]])
+        u = np.array([math.cos(azimuth_rad), math.sin(azimuth_rad)])
+        v = np.array([-u[1], u[0]])
+        d = corners @ u
+        top = corners[d >= d.max() - 1e-12 * self.size]
+        p = top.mean(axis=0)
+        return float(p @ u), float(p @ v)
+
+    def sites(self, n: int, max_arm: float | None = None, azimuth_rad: float = 0.0) -> list[GraspSite]:
+        """``n`` sites from ``max_arm / n`` to ``max_arm`` (default: the whole length) above O."""
+        top = self.length if max_arm is None else min(_positive("max_arm", max_arm), self.length)
+        h, e = self.support(azimuth_rad)
+        return [_axis_site("beam", l, l, h, e) for l in top * np.arange(1, n + 1) / n]
+
+
+@dataclass(frozen=True)
+class Fruit:
+    """A fruit body hanging from its stem; O at the top of the stem (the origin).
+
+    Parameters
+    ----------
+    body_radius : float
+        Equatorial semi-axis, m (Table 1: 35 mm for the tomato).
+    stem_radius : float
+        m (Table 1: 1.5 mm).
+    stem_length : float
+        O to the top of the body, m.
+    body_polar : float, optional
+        Polar (vertical) semi-axis for a spheroid, m; the body is a sphere when omitted.
+
+    Examples
+    --------
+    >>> tomato = Fruit(0.035, 0.0015, 0.010)
+    >>> s = tomato.body_sites(1, max_elevation_rad=0.0)[0]
+    >>> s.center.tolist(), s.contacts[0].tolist()
+    ([0.0, 0.0, -0.045], [0.035, 0.0, 0.0])
+    """
+
+    body_radius: float
+    stem_radius: float
+    stem_length: float
+    body_polar: float | None = None
+    name: str = "fruit"
+
+    def __post_init__(self) -> None:
+        for f in ("body_radius", "stem_radius", "stem_length"):
+            object.__setattr__(self, f, _positive(f, getattr(self, f)))
+        if self.body_polar is not None:
+            object.__setattr__(self, "body_polar", _positive("body_polar", self.body_polar))
+
+    @property
+    def polar(self) -> float:
+        return self.body_radius if self.body_polar is None else self.body_polar
+
+    @property
+    def body_center(self) -> np.ndarray:
+        return np.array([0.0, 0.0, -(self.stem_length + self.polar)])
+
+    def stem_sites(self, n: int) -> list[GraspSite]:
+        """``n`` sites on the stem, from ``stem_length / n`` below O to the calyx."""
+        ls = self.stem_length * np.arange(1, n + 1) / n
+        return [_axis_site("stem", l, -l, self.stem_radius) for l in ls]
+
+    def body_sites(self, n: int, max_elevation_rad: float = math.radians(60.0)) -> list[GraspSite]:
+        """``n`` closing-axis elevations from 0 (equator) to ``max_elevation_rad``, through the centre.
+
+        Pads touch a spheroid where its normal is the closing axis ``u``:
+        ``x = E u / sqrt(u^T E u)``, ``E = diag(a^2, a^2, c^2)``.
+        """
+        a, c = self.body_radius, self.polar
+        E = np.array([a * a, a * a, c * c])
+        out = []
+        for beta in np.linspace(0.0, max_elevation_rad, n):
+            u = np.array([math.cos(beta), 0.0, math.sin(beta)])
+            zc = np.array([-math.sin(beta), 0.0, math.cos(beta)])  # z projected off u
+            frame = np.column_stack([u, np.cross(zc, u), zc])
+            x = E * u / math.sqrt(float(u @ (E * u)))
+            p = frame.T @ x
+            out.append(GraspSite("body", float(beta), np.array([p, -p]), self.body_center, frame))
+        return out
+
+    def sites(self, n_stem: int, n_body: int, max_elevation_rad: float = math.radians(60.0)) -> list[GraspSite]:
+        return self.stem_sites(n_stem) + self.body_sites(n_body, max_elevation_rad)
+
+
+@dataclass(frozen=True, eq=False)
+class Recommendation:
+    """The planner's answer (§V.B.3-4): where, how and how hard to squeeze.
+
+    Attributes
+    ----------
+    strategy : str
+        Task name with the best ratio at its best grasp (e.g. ``'bend'`` or ``'twist'``).
+    index : tuple of int
+        ``(site, azimuth, roll)`` of the best grasp for that strategy.
+    part : str
+    parameter : float
+        Site parameter (distance from O in m, or body elevation in rad).
+    azimuth_rad, roll_rad : float
+    ratio : float
+        ``||w*|| / ||w_y||`` of that strategy there (>= 1: the grasp can fail the object).
+    normal_force_needed : float
+        Least largest finger normal force that delivers ``w_y`` there, N (``f_max / ratio``).
+    bruise_limit : float or None
+    within_bruise_limit : bool or None
+    ratios_by_strategy : dict
+        Best ratio of every task.
+    """
+
+    strategy: str
+    index: tuple
+    part: str
+    parameter: float
+    azimuth_rad: float
+    roll_rad: float
+    ratio: float
+    normal_force_needed: float
+    bruise_limit: float | None
+    within_bruise_limit: bool | None
+    ratios_by_strategy: dict
+
+    def __str__(self) -> str:
+        where = (f"{self.part} at {1000 * self.parameter:.1f} mm from O" if self.part != "body"
+                 else f"body, closing axis {math.degrees(self.parameter):.0f} deg above the equator")
+        squeeze = f"{self.normal_force_needed:.2f} N per finger"
+        if self.bruise_limit is not None:
+            squeeze += f" ({'within' if self.within_bruise_limit else 'ABOVE'} the {self.bruise_limit:g} N bruise limit)"
+        return (f"{self.strategy} from the {where}, azimuth {math.degrees(self.azimuth_rad):.0f} deg, "
+                f"roll {math.degrees(self.roll_rad):.0f} deg: ratio {self.ratio:.3g}, needs {squeeze}")
+
+
+@dataclass(frozen=True, eq=False)
+class QualityMap:
+    """Q of eq. (14) over candidate grasps (sites x azimuths x rolls), Fig. 9.
+
+    Attributes
+    ----------
+    sites : tuple of GraspSite
+    azimuths_rad, rolls_rad : ndarray
+    task_names : tuple of str
+    tasks : ndarray (n_t, 6)
+        Failure wrenches ``w_i,y`` at O.
+    ratios : ndarray (n_site, n_az, n_roll, n_t)
+        ``||w_i*|| / ||w_i,y||`` per candidate and task.
+    Q : ndarray (n_site, n_az, n_roll)
+        ``min_i`` of the ratios (eq. 14).
+    binding : ndarray of int, same shape
+        The task that binds Q.
+    normal_force_needed : ndarray (n_site, n_az, n_roll, n_t)
+        ``f_max / ratio``: the least largest normal force that delivers each ``w_i,y`` (N; inf if never).
+    max_normal_force : float
+        Finger limit the map was computed with, N.
+    closure : ndarray of bool (n_site, n_roll)
+        Force closure of each canonical grasp (Q = 0 where False).
+    method, pyramid, components : str
+    """
+
+    sites: tuple
+    azimuths_rad: np.ndarray
+    rolls_rad: np.ndarray
+    task_names: tuple
+    tasks: np.ndarray
+    ratios: np.ndarray
+    Q: np.ndarray
+    binding: np.ndarray
+    normal_force_needed: np.ndarray
+    max_normal_force: float
+    closure: np.ndarray
+    method: str
+    pyramid: str
+    components: str
+
+    @property
+    def n_candidates(self) -> int:
+        return int(self.Q.size)
+
+    def contact_points(self) -> np.ndarray:
+        """World contact points (n_site, n_az, 2, 3), for colouring the object's surface."""
+        out = np.zeros((len(self.sites), len(self.azimuths_rad), 2, 3))
+        for i, s in enumerate(self.sites):
+            for j, a in enumerate(self.azimuths_rad):
+                R, t = s.placement(a)
+                out[i, j] = s.contacts @ R.T + t
+        return out
+
+    def to_frame(self):
+        """One row per candidate: site, azimuth, roll (deg), Q, binding task, ratios and forces per task."""
+        import pandas as pd
+
+        i, j, k = np.meshgrid(np.arange(len(self.sites)), np.arange(len(self.azimuths_rad)),
+                              np.arange(len(self.rolls_rad)), indexing="ij")
+        i, j, k = i.ravel(), j.ravel(), k.ravel()
+        data = {
+            "part": [self.sites[a].part for a in i],
+            "parameter": [self.sites[a].parameter for a in i],
+            "azimuth_deg": np.degrees(self.azimuths_rad[j]),
+            "roll_deg": np.degrees(self.rolls_rad[k]),
+            "Q": self.Q[i, j, k],
+            "binding": [self.task_names[b] if b >= 0 else "" for b in self.binding[i, j, k]],
+        }
+        for t, name in enumerate(self.task_names):
+            data[f"ratio_{name}"] = self.ratios[i, j, k, t]
+            data[f"normal_force_{name}_N"] = self.normal_force_needed[i, j, k, t]
+        return pd.DataFrame(data)
+
+    def recommend(self, bruise_limit: float | None = None, strategies=None) -> Recommendation:
+        """Best grasp and strategy: each task is taken as an alternative way to fail the object.
+
+        ``strategies`` (task names) restricts the choice; the best grasp of a
+        strategy maximises its ratio, and the strategy with the largest best
+        ratio wins.
+        """
+        names = list(self.task_names if strategies is None else strategies)
+        best = {}
+        for name in names:
+            t = self.task_names.index(name)
+            r = self.ratios[..., t]
+            idx = np.unravel_index(int(np.argmax(r)), r.shape)
+            best[name] = (float(r[idx]), idx)
+        strategy = max(best, key=lambda n: best[n][0])
+        ratio, idx = best[strategy]
+        t = self.task_names.index(strategy)
+        need = float(self.normal_force_needed[idx + (t,)])
+        within = None if bruise_limit is None else bool(need <= bruise_limit)
+        site = self.sites[idx[0]]
+        return Recommendation(strategy, tuple(int(x) for x in idx), site.part, site.parameter,
+                              float(self.azimuths_rad[idx[1]]), float(self.rolls_rad[idx[2]]), ratio, need,
+                              bruise_limit, within, {n: v[0] for n, v in best.items()})
+
+
+def quality_map(sites, friction, tasks: dict, max_normal_force: float, azimuths_rad=None, rolls_rad=None,
+                n_sides: int = 15, conservative_cones: bool = True, method: str = "fast",
+                components: str = "moment", subset=None, **grasp_kwargs) -> QualityMap:
+    """Q (eq. 14) of every candidate ``(site, azimuth, roll)`` for the failure ``tasks``.
+
+    Parameters
+    ----------
+    sites : sequence of GraspSite
+    friction : AnisotropicFriction or float
+    tasks : dict of name -> array_like (6,)
+        Failure wrenches at O (e.g. ``{'bend': [0, 0, 0, M_b, 0, 0], 'twist': [...]}``).
+    max_normal_force : float
+        Finger normal-force limit, N.
+    azimuths_rad, rolls_rad : array_like
+        Default: 0 only.
+    method : {'fast', 'lp', 'cvxpy'}
+    components : str
+        Task rows prescribed (default ``'moment'``, see the module docstring).
+    subset : int, optional
+        With ``'lp'``/``'cvxpy'``: evaluate only the first ``subset`` candidates (in C order),
+        leaving the rest NaN (for timing baselines).
+
+    Examples
+    --------
+    >>> beam = Beam("circle", 0.003, 0.005)
+    >>> qm = quality_map(beam.sites(2), 0.2, {"bend": [0, 0, 0, 0.05, 0, 0]}, 10.0,
+    ...                  azimuths_rad=[0.0, np.pi / 2])
+    >>> qm.Q.shape, qm.recommend().strategy
+    ((2, 2, 1), 'bend')
+    """
+    sites = tuple(sites)
+    friction = as_friction(friction) if not isinstance(friction, AnisotropicFriction) else friction
+    az = np.atleast_1d(np.zeros(1) if azimuths_rad is None else np.asarray(azimuths_rad, dtype=float))
+    rolls = np.atleast_1d(np.zeros(1) if rolls_rad is None else np.asarray(rolls_rad, dtype=float))
+    names = tuple(tasks)
+    T = np.array([np.asarray(tasks[n], dtype=float).reshape(6) for n in names])
+    if method not in ("fast", "lp", "cvxpy"):
+        raise ValueError(f"method must be 'fast', 'lp' or 'cvxpy', got {method!r}")
+    rows = list(components_rows(components))
+    metric = wrench_scaling(1.0, rows)
+    task_norm = np.linalg.norm(T[:, rows] * metric, axis=1)
+    if np.any(task_norm == 0):
+        raise ValueError(f"every task needs a component in rows {rows}")
+    fmax = _positive("max_normal_force", max_normal_force)
+    kw = dict(max_normal_force=fmax, n_sides=n_sides, conservative_cones=conservative_cones, **grasp_kwargs)
+    shape = (len(sites), len(az), len(rolls))
+    s = np.full(shape + (len(names),), np.nan)
+    closure = np.zeros((len(sites), len(rolls)), dtype=bool)
+    use_fast = method == "fast" and "actuator_limits" not in grasp_kwargs
+    count = 0
+    pyramid = ""
+    closed_cache: dict = {}  # closure is invariant under rigid motion: one test per canonical grasp
+    for i, site in enumerate(sites):
+        for k, roll in enumerate(rolls):
+            g0 = site.canonical_grasp(friction, roll, **kw)
+            pyramid = g0.pyramid_kind
+            key = (np.round(site.contacts, 12).tobytes(), float(roll))
+            if key not in closed_cache:
+                closed_cache[key] = force_closure(g0).closed
+            closure[i, k] = closed_cache[key]
+            if not closure[i, k]:
+                s[i, :, k] = 0.0
+                continue
+            if use_fast:
+                R = np.empty((len(az), 3, 3))
+                t = np.empty((len(az), 3))
+                for j, a in enumerate(az):
+                    R[j], t[j] = site.placement(a)
+                s[i, :, k] = fast_max_wrench(g0, R, t, T, components)
+                continue
+            for j, a in enumerate(az):
+                if subset is not None and count >= subset:
+                    break
+                count += 1
+                R, tt = site.placement(a)
+                gk = g0.moved(R, tt)
+                prog = force_program(gk)
+                for n in range(len(names)):
+                    if method == "lp":
+                        s[i, j, k, n] = max_wrench(gk, T[n], components, program=prog).value
+                    else:
+                        s[i, j, k, n] = max_wrench_cvxpy(gk, T[n], components)
+    ratios = s / task_norm
+    with np.errstate(invalid="ignore"), warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN rows of a timing subset
+        Q = np.nanmin(ratios, axis=-1)
+        binding = np.where(np.isnan(Q), -1, np.argmin(np.nan_to_num(ratios, nan=np.inf), axis=-1))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        need = np.where(ratios > 0, fmax / ratios, np.inf)
+    return QualityMap(sites, az, rolls, names, T, ratios, Q, binding, need, fmax, closure,
+                      "fast" if use_fast else method, pyramid, components)
+
+
+def beam_quality_map(beam: Beam, n_sites: int, friction, tasks: dict, max_normal_force: float,
+                     azimuths_rad=None, rolls_rad=None, max_arm: float | None = None, **kwargs) -> QualityMap:
+    """:func:`quality_map` of a beam, with a square profile's contacts recomputed per azimuth.
+
+    A round beam looks the same from every azimuth, so one set of sites serves them all; a
+    square one does not (faces at 0 and 90 deg, corners between), so each azimuth gets its own
+    sites (:meth:`Beam.support`) and the maps are joined along the azimuth axis.  ``sites`` of the
+    result are those of the first azimuth; :meth:`QualityMap.contact_points` uses them.
+    """
+    az = np.atleast_1d(np.zeros(1) if azimuths_rad is None else np.asarray(azimuths_rad, dtype=float))
+    if beam.profile == "circle":
+        return quality_map(beam.sites(n_sites, max_arm), friction, tasks, max_normal_force, az, rolls_rad, **kwargs)
+    maps = [quality_map(beam.sites(n_sites, max_arm, azimuth_rad=a), friction, tasks, max_normal_force, [a],
+                        rolls_rad, **kwargs) for a in az]
+    m0 = maps[0]
+
+    def cat(field):
+        return np.concatenate([getattr(m, field) for m in maps], axis=1)
+
+    return QualityMap(m0.sites, az, m0.rolls_rad, m0.task_names, m0.tasks, cat("ratios"), cat("Q"), cat("binding"),
+                      cat("normal_force_needed"), m0.max_normal_force,
+                      np.logical_and.reduce([m.closure for m in maps]), m0.method, m0.pyramid, m0.components)

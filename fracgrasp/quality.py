@@ -1,3 +1,651 @@
-"""Placeholder: being written."""
+"""The failure-grasp metric: maximal wrench (eq. 15), Q (eq. 14), least-squeeze forces.
 
-__all__: list[str] = []
+One linear-program builder, :func:`force_program`, describes the admissible
+contact forces of a grasp in pyramid coordinates ``alpha >= 0`` (eq. 11):
+the wrench is ``W alpha`` (primitive wrenches), the normal force of contact
+``i`` is the sum of its ``alpha_ik``, and the limits are rows of
+``A_ub alpha <= b_ub``: per-contact normal force (the bruise limit), total
+normal force, actuator torques ``t = T^T J^T f`` (eq. 12-13).
+:func:`max_wrench`, :func:`contact_forces`, the cvxpy baseline of the
+benchmark and the fast map path all start from it.
+
+Reading of eq. (15).  The paper writes ``f in N(G)`` next to ``d_i ||w_i|| - G f = 0``;
+taken literally ``G f = 0`` forces ``||w_i|| = 0``.  The meaningful program --
+the one its text describes ("contact forces maintain within the friction cone")
+-- is::
+
+    maximise   s
+    subject to G f = s d_i            (the hand's wrench along the task direction)
+               f_i in pyramid_i       (eq. 11)
+               f_n,i <= f_max,i       (bruise / finger limits)
+               t_lo <= T^T J^T f <= t_hi   (actuator saturation, eq. 12-13)
+
+and the third line of (15), ``f not in N(J^T)``, is the controllability of the
+internal forces, checked once per grasp (:func:`fracgrasp.internal_forces`).
+
+Without any force limit the program is unbounded along every direction it can
+reach at all (the feasible set is a cone): :func:`max_wrench` reports
+``status='unbounded'`` and Q is then 0 with that reason -- a maximal wrench only
+exists once the hand's limits are stated.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import linprog
+
+from .grasp import Grasp, adjoint, grasp_matrix, internal_forces, primitive_wrenches
+from .wrench_space import (
+    Polytope,
+    components_rows,
+    contact_point_sets,
+    force_closure,
+    minkowski_vertices,
+    wrench_scaling,
+)
+
+__all__ = [
+    "ContactForces",
+    "ForceProgram",
+    "GraspQuality",
+    "MaxWrench",
+    "contact_forces",
+    "fast_max_wrench",
+    "force_program",
+    "grasp_quality",
+    "max_wrench",
+    "max_wrench_cvxpy",
+    "socp_max_wrench",
+]
+
+_HIGHS_OPTIONS = {"primal_feasibility_tolerance": 1e-10, "dual_feasibility_tolerance": 1e-10}
+_CVXPY_OPTIONS = {"CLARABEL": {"tol_gap_abs": 1e-11, "tol_gap_rel": 1e-11, "tol_feas": 1e-11}}
+"""Tight interior-point tolerances so the cvxpy cross-checks agree with HiGHS to 1e-6 relative."""
+_ZERO_TOL = 1e-9
+"""Relative size below which a maximal wrench counts as zero."""
+
+
+@dataclass(frozen=True, eq=False)
+class ForceProgram:
+    """The admissible contact forces of a grasp in pyramid coordinates (the one LP builder).
+
+    Attributes
+    ----------
+    W : ndarray (6, m)
+        Primitive wrenches at O, ``m = n_c n_s``.
+    to_local : ndarray (3 n_c, m)
+        ``alpha -> f`` stacked in contact frames.
+    normal : ndarray (n_c, m)
+        ``alpha -> f_n`` per contact.
+    A_ub, b_ub : ndarray
+        Limits ``A_ub alpha <= b_ub`` (may have zero rows).
+    limit_names : tuple of str
+        One name per row of ``A_ub`` (``'f_n,1 <= 10 N'``...), to report active limits.
+    pyramid : str
+        Which pyramid made ``W``.
+    """
+
+    W: np.ndarray
+    to_local: np.ndarray
+    normal: np.ndarray
+    A_ub: np.ndarray
+    b_ub: np.ndarray
+    limit_names: tuple
+    pyramid: str
+
+    @property
+    def bounded(self) -> bool:
+        """True when some limit bounds the forces (normal or total; actuators alone may not)."""
+        return self.A_ub.shape[0] > 0
+
+
+def force_program(grasp: Grasp) -> ForceProgram:
+    """Build the LP data of a grasp: primitive wrenches and limit rows (eq. 11-13).
+
+    Examples
+    --------
+    >>> from fracgrasp.grasp import antipodal_grasp
+    >>> prog = force_program(antipodal_grasp(0.01, 0.3, n_sides=6, max_normal_force=5.0))
+    >>> prog.W.shape, prog.A_ub.shape, prog.limit_names
+    ((6, 12), (2, 12), ('f_n,1 <= 5 N', 'f_n,2 <= 5 N'))
+    """
+    n, n_s = grasp.n_contacts, grasp.n_sides
+    m = n * n_s
+    W = primitive_wrenches(grasp)
+    to_local = np.zeros((3 * n, m))
+    normal = np.zeros((n, m))
+    for i, gens in enumerate(grasp.pyramids):
+        to_local[3 * i:3 * i + 3, i * n_s:(i + 1) * n_s] = gens.T
+        normal[i, i * n_s:(i + 1) * n_s] = 1.0
+    rows, rhs, names = [], [], []
+    if grasp.max_normal_force is not None:
+        for i, f in enumerate(grasp.max_normal_force):
+            rows.append(normal[i])
+            rhs.append(f)
+            names.append(f"f_n,{i + 1} <= {f:g} N")
+    if grasp.max_total_normal_force is not None:
+        rows.append(normal.sum(axis=0))
+        rhs.append(grasp.max_total_normal_force)
+        names.append(f"sum f_n <= {grasp.max_total_normal_force:g} N")
+    if grasp.actuator_limits is not None:
+        act = grasp.actuation_matrix @ to_local
+        for j, (lo, hi) in enumerate(grasp.actuator_limits):
+            if math.isfinite(hi):
+                rows.append(act[j])
+                rhs.append(hi)
+                names.append(f"t_{j + 1} <= {hi:g}")
+            if math.isfinite(lo):
+                rows.append(-act[j])
+                rhs.append(-lo)
+                names.append(f"t_{j + 1} >= {lo:g}")
+    A_ub = np.array(rows).reshape(len(rows), m)
+    return ForceProgram(W, to_local, normal, A_ub, np.array(rhs, dtype=float), tuple(names), grasp.pyramid_kind)
+
+
+def _forces(grasp: Grasp, prog: ForceProgram, alpha: np.ndarray):
+    local = (prog.to_local @ alpha).reshape(grasp.n_contacts, 3)
+    world = np.array([c.frame @ f for c, f in zip(grasp.contacts, local, strict=True)])
+    return local, world
+
+
+def _active(prog: ForceProgram, alpha: np.ndarray) -> tuple:
+    if prog.A_ub.shape[0] == 0:
+        return ()
+    slack = prog.b_ub - prog.A_ub @ alpha
+    return tuple(name for name, s, b in zip(prog.limit_names, slack, prog.b_ub, strict=True)
+                 if s <= 1e-7 * max(abs(b), 1.0))
+
+
+def _direction(direction, rows, torque_scale):
+    d = np.asarray(direction, dtype=float).reshape(-1)
+    if d.shape != (6,) or not np.all(np.isfinite(d)):
+        raise ValueError(f"direction must be a finite 6-vector [f; m], got {direction!r}")
+    metric = wrench_scaling(torque_scale, rows)
+    norm = float(np.linalg.norm(d[list(rows)] * metric))
+    if norm == 0:
+        raise ValueError(f"direction has no component in the prescribed rows {rows}, got {direction!r}")
+    return d / norm, metric
+
+
+@dataclass(frozen=True, eq=False)
+class MaxWrench:
+    """Result of eq. (15): the maximal wrench along a direction.
+
+    Attributes
+    ----------
+    value : float
+        ``s = ||w*||`` (norm ``[f; m / L]`` over the prescribed rows); ``inf`` if unbounded.
+    wrench : ndarray (6,)
+        The hand's wrench at O, ``G f`` (with free rows as they came out).
+    forces_local, forces_world : ndarray (n_c, 3) or None
+        Contact forces achieving it, contact frames ``[f_t, f_b, f_n]`` / O's axes.
+    normal_forces : ndarray (n_c,) or None
+    status : str
+        ``'ok'``, ``'zero'`` (nothing along d can be applied), ``'unbounded'`` (no force limit), ``'error'``.
+    reason : str
+    active : tuple of str
+        Limits that bind at the optimum.
+    pyramid, components : str
+    torque_scale : float
+    """
+
+    value: float
+    wrench: np.ndarray
+    forces_local: np.ndarray | None
+    forces_world: np.ndarray | None
+    normal_forces: np.ndarray | None
+    status: str
+    reason: str
+    active: tuple
+    pyramid: str
+    components: str
+    torque_scale: float
+
+
+def _solve_max(prog: ForceProgram, d_rows: np.ndarray, rows, cap: float | None):
+    m = prog.W.shape[1]
+    c = np.zeros(m + 1)
+    c[-1] = -1.0
+    a_eq = np.hstack([prog.W[list(rows)], -d_rows[:, None]])
+    a_ub = np.hstack([prog.A_ub, np.zeros((prog.A_ub.shape[0], 1))]) if prog.A_ub.shape[0] else None
+    b_ub = prog.b_ub if prog.A_ub.shape[0] else None
+    res = linprog(c, A_ub=a_ub, b_ub=b_ub, A_eq=a_eq, b_eq=np.zeros(len(rows)),
+                  bounds=[(0, None)] * m + [(0, cap)], method="highs", options=_HIGHS_OPTIONS)
+    return res
+
+
+def max_wrench(grasp: Grasp, direction, components: str = "all", torque_scale: float = 1.0,
+               program: ForceProgram | None = None) -> MaxWrench:
+    """Eq. (15): the largest wrench the hand can apply along ``direction`` (one HiGHS LP).
+
+    Parameters
+    ----------
+    grasp : Grasp
+    direction : array_like (6,)
+        Task direction ``[f; m]`` at O (e.g. a failure wrench ``w_y``); only its direction matters.
+    components : {'all', 'moment', 'force'}
+        Which rows ``G f = s d`` prescribes (see :func:`fracgrasp.components_rows`);
+        ``'moment'`` leaves the force to the support, as for a clamped beam.
+    torque_scale : float
+        L in ``||[f; m / L]||``, m.
+    program : ForceProgram, optional
+        Reuse a built program.
+
+    Examples
+    --------
+    Twisting a cylinder of radius 1 cm held by two fingers at 10 N with mu = 0.5:
+    the limit is ``2 mu f rho = 0.1`` N·m when a pyramid generator points along the
+    needed friction force, and ``cos(pi / n_s)`` times that when it falls mid-edge
+    (here the roll puts it there).
+
+    >>> from fracgrasp.grasp import antipodal_grasp
+    >>> g = antipodal_grasp(0.01, 0.5, max_normal_force=10.0, n_sides=64)
+    >>> round(max_wrench(g, [0, 0, 0, 0, 0, 1]).value, 9)
+    0.1
+    >>> g = antipodal_grasp(0.01, 0.5, max_normal_force=10.0, n_sides=64, roll_rad=np.pi / 64)
+    >>> res = max_wrench(g, [0, 0, 0, 0, 0, 1])
+    >>> res.status, float(round(res.value / (0.1 * np.cos(np.pi / 64)), 9)), res.active
+    ('ok', 1.0, ('f_n,1 <= 10 N', 'f_n,2 <= 10 N'))
+    """
+    rows = components_rows(components)
+    prog = force_program(grasp) if program is None else program
+    d_hat, _ = _direction(direction, rows, torque_scale)
+    d_rows = d_hat[list(rows)]
+    cap = None if prog.bounded else 1.0
+    res = _solve_max(prog, d_rows, rows, cap)
+    kind = grasp.pyramid_kind
+    if res.status != 0:
+        return MaxWrench(0.0, np.zeros(6), None, None, None, "error", f"HiGHS: {res.message}", (), kind,
+                         components, torque_scale)
+    alpha = res.x[:-1]
+    s = float(res.x[-1])
+    local, world = _forces(grasp, prog, alpha)
+    wrench = prog.W @ alpha
+    scale = max(1.0, float(np.abs(prog.W).max()) * (prog.b_ub.max() if prog.bounded else 1.0))
+    if s <= _ZERO_TOL * scale:
+        return MaxWrench(0.0, np.zeros(6), local * 0, world * 0, np.zeros(grasp.n_contacts), "zero",
+                         "no admissible contact forces produce a wrench along this direction "
+                         "(outside the span or the cone of the grasp wrench space)", (), kind,
+                         components, torque_scale)
+    if not prog.bounded:
+        w_inf = np.zeros(6)
+        w_inf[d_hat != 0] = np.sign(d_hat[d_hat != 0]) * math.inf
+        return MaxWrench(math.inf, w_inf, None, None, None, "unbounded",
+                         "no normal-force or total-force limit: the admissible forces form a cone and "
+                         "w* is unbounded; set max_normal_force (or max_total_normal_force)", (), kind,
+                         components, torque_scale)
+    return MaxWrench(s, wrench, local, world, local[:, 2].copy(), "ok", "", _active(prog, alpha), kind,
+                     components, torque_scale)
+
+
+@dataclass(frozen=True, eq=False)
+class ContactForces:
+    """Least-squeeze contact forces that make the hand apply a given wrench.
+
+    Attributes
+    ----------
+    status : str
+        ``'ok'``; ``'slip'`` (no forces inside the friction pyramids apply the
+        wrench, whatever the squeeze: the grasp cannot hold it); ``'limit'`` (it
+        could be held, but only beyond a normal-force or actuator limit: the
+        forces returned are the least-squeeze ones without the limits).
+    forces_local, forces_world : ndarray (n_c, 3) or None
+        ``None`` on slip.
+    normal_forces : ndarray (n_c,) or None
+    total_normal_force, max_normal_force : float
+        ``nan`` on slip.
+    actuator_torques : ndarray or None
+        ``t = T^T J^T f`` when the grasp has a jacobian.
+    wrench : ndarray (6,)
+        The wrench the hand applies, ``G f`` (the target for prescribed rows).
+    objective : str
+        ``'total'`` (least sum of normal forces) or ``'max'`` (least largest normal force).
+    exceeded : tuple of str
+        On ``'limit'``, the limits the returned forces exceed.
+    reason, pyramid : str
+    """
+
+    status: str
+    forces_local: np.ndarray | None
+    forces_world: np.ndarray | None
+    normal_forces: np.ndarray | None
+    total_normal_force: float
+    max_normal_force: float
+    actuator_torques: np.ndarray | None
+    wrench: np.ndarray
+    objective: str
+    exceeded: tuple
+    reason: str
+    pyramid: str
+
+
+def _least_squeeze(prog: ForceProgram, target, rows, objective, with_limits):
+    m = prog.W.shape[1]
+    n_c = prog.normal.shape[0]
+    a_eq = prog.W[list(rows)]
+    if objective == "total":
+        c = np.ones(m)
+        a_ub = prog.A_ub if with_limits and prog.A_ub.shape[0] else None
+        b_ub = prog.b_ub if a_ub is not None else None
+        bounds = [(0, None)] * m
+    else:  # minimise the largest normal force: extra variable z >= f_n,i
+        c = np.zeros(m + 1)
+        c[-1] = 1.0
+        blocks = [np.hstack([prog.normal, -np.ones((n_c, 1))])]
+        rhs = [np.zeros(n_c)]
+        if with_limits and prog.A_ub.shape[0]:
+            blocks.append(np.hstack([prog.A_ub, np.zeros((prog.A_ub.shape[0], 1))]))
+            rhs.append(prog.b_ub)
+        a_ub, b_ub = np.vstack(blocks), np.concatenate(rhs)
+        a_eq = np.hstack([a_eq, np.zeros((len(rows), 1))])
+        bounds = [(0, None)] * (m + 1)
+    res = linprog(c, A_ub=a_ub, b_ub=b_ub, A_eq=a_eq, b_eq=target, bounds=bounds, method="highs",
+                  options=_HIGHS_OPTIONS)
+    return res, (res.x[:m] if res.status == 0 else None)
+
+
+def contact_forces(grasp: Grasp, wrench, objective: str = "total", components: str = "all",
+                   external: bool = False) -> ContactForces:
+    """Least-squeeze contact forces for a wrench: min total (or max) normal force s.t. ``G f = w``.
+
+    Parameters
+    ----------
+    grasp : Grasp
+    wrench : array_like (6,)
+        The wrench ``[f; m]`` at O the hand must apply to the object (N, N·m); with
+        ``external=True`` it is instead the external wrench to balance, eq. (1):
+        ``G f = -wrench``.
+    objective : {'total', 'max'}
+        Minimise the sum of the normal forces, or the largest one (the bruise-limit view).
+    components : {'all', 'moment', 'force'}
+        Rows of the wrench that must match; the others are free (reacted by a support).
+    external : bool
+
+    Examples
+    --------
+    >>> from fracgrasp.grasp import antipodal_grasp
+    >>> g = antipodal_grasp(0.01, 0.5, n_sides=64, max_normal_force=10.0)
+    >>> held = contact_forces(g, [0, 0, 1.0, 0, 0, 0], external=True)  # 1 N load along the pads
+    >>> held.status, round(held.total_normal_force * 0.5, 9)  # generators along the pad axis
+    ('ok', 1.0)
+    >>> contact_forces(g, [0, 0, 0, 0, 0, 1.0]).status  # 1 N·m of twist needs 100 N per finger
+    'limit'
+    """
+    if objective not in ("total", "max"):
+        raise ValueError(f"objective must be 'total' or 'max', got {objective!r}")
+    rows = components_rows(components)
+    w = np.asarray(wrench, dtype=float).reshape(-1)
+    if w.shape != (6,) or not np.all(np.isfinite(w)):
+        raise ValueError(f"wrench must be a finite 6-vector, got {wrench!r}")
+    target = (-w if external else w)[list(rows)]
+    prog = force_program(grasp)
+    kind = grasp.pyramid_kind
+
+    def result(status, alpha, exceeded=(), reason=""):
+        local, world = _forces(grasp, prog, alpha)
+        fn = local[:, 2].copy()
+        act = grasp.actuation_matrix
+        tau = None if act is None else act @ local.reshape(-1)
+        return ContactForces(status, local, world, fn, float(fn.sum()), float(fn.max()), tau,
+                             prog.W @ alpha, objective, exceeded, reason, kind)
+
+    res, alpha = _least_squeeze(prog, target, rows, objective, True)
+    if alpha is not None:
+        return result("ok", alpha)
+    res2, alpha2 = _least_squeeze(prog, target, rows, objective, False)
+    if alpha2 is not None:
+        slack = prog.b_ub - prog.A_ub @ alpha2
+        exceeded = tuple(n for n, s, b in zip(prog.limit_names, slack, prog.b_ub, strict=True)
+                         if s < -1e-7 * max(abs(b), 1.0))
+        return result("limit", alpha2, exceeded,
+                      "the wrench can be held only beyond the limits: " + ", ".join(exceeded))
+    return ContactForces("slip", None, None, None, math.nan, math.nan, None, np.zeros(6), objective, (),
+                         "no contact forces inside the friction pyramids apply this wrench: the grasp slips "
+                         f"(HiGHS: {res2.message})", kind)
+
+
+@dataclass(frozen=True, eq=False)
+class GraspQuality:
+    """Eq. (14): ``Q = min_i ||w_i*|| / ||w_i,y||`` and what binds it.
+
+    Attributes
+    ----------
+    Q : float
+        Quality; ``Q >= 1`` means the grasp can deliver every task wrench. 0 with a
+        reason for a grasp that cannot be used (never NaN).
+    binding : int
+        Index of the task that gives the minimum (-1 when a grasp check failed).
+    ratios : ndarray (n_t,)
+        ``||w_i*|| / ||w_i,y||`` per task (zeros when a grasp check failed).
+    results : tuple of MaxWrench
+    reason : str
+        Why Q = 0, or ''.
+    pyramid, components : str
+    """
+
+    Q: float
+    binding: int
+    ratios: np.ndarray
+    results: tuple
+    reason: str
+    pyramid: str
+    components: str
+
+    @property
+    def feasible(self) -> bool:
+        """True when the grasp can deliver every task wrench (Q >= 1)."""
+        return self.Q >= 1.0
+
+
+def _tasks(task_wrenches) -> np.ndarray:
+    t = np.atleast_2d(np.asarray(task_wrenches, dtype=float))
+    if t.ndim != 2 or t.shape[1] != 6 or t.shape[0] == 0 or not np.all(np.isfinite(t)):
+        raise ValueError(f"task_wrenches must be finite 6-vectors (n_t, 6), got shape {np.shape(task_wrenches)}")
+    return t
+
+
+def grasp_quality(grasp: Grasp, task_wrenches, components: str = "all", torque_scale: float = 1.0,
+                  require_closure: bool = True) -> GraspQuality:
+    """Eq. (14): the failure-grasp quality Q over the task wrenches ``w_i,y``.
+
+    Each ratio is ``s_i / ||w_i,y||`` with ``s_i`` from :func:`max_wrench`; since ``w_i*``
+    is parallel to ``w_i,y`` the ratio does not depend on the norm (``torque_scale``).
+    Grasps that are not force closing (:func:`fracgrasp.force_closure`), whose
+    internal forces are not controllable (eq. 2), or whose program is unbounded
+    get ``Q = 0`` and a reason.
+
+    Examples
+    --------
+    >>> from fracgrasp.grasp import antipodal_grasp
+    >>> g = antipodal_grasp(0.01, 0.5, n_sides=64, max_normal_force=10.0)
+    >>> q = grasp_quality(g, [[0, 0, 0, 0, 0, 0.05], [0, 0, 0, 0, 0, -0.2]])
+    >>> q.binding, round(q.Q, 9), q.ratios.round(9).tolist()
+    (1, 0.5, [2.0, 0.5])
+    """
+    tasks = _tasks(task_wrenches)
+    rows = components_rows(components)
+    n_t = tasks.shape[0]
+    kind = grasp.pyramid_kind
+
+    def zero(reason, results=()):
+        return GraspQuality(0.0, -1, np.zeros(n_t), results, reason, kind, components)
+
+    if require_closure:
+        fc = force_closure(grasp)
+        if not fc.closed:
+            return zero(f"not force closure: {fc.reason}")
+    if grasp.jacobian is not None:
+        inf = internal_forces(grasp)
+        if not inf.controllable:
+            return zero(f"internal forces not controllable: N(G) ∩ N(J^T) has dimension {inf.uncontrollable.shape[1]}")
+    prog = force_program(grasp)
+    if not prog.bounded:
+        return zero("unbounded: no normal-force or total-force limit, so w* is not defined; set max_normal_force")
+    metric = wrench_scaling(torque_scale, rows)
+    results, ratios = [], np.zeros(n_t)
+    for i, w in enumerate(tasks):
+        norm = float(np.linalg.norm(w[list(rows)] * metric))
+        if norm == 0:
+            raise ValueError(f"task_wrenches[{i}] has no component in rows {rows}: {w.tolist()}")
+        r = max_wrench(grasp, w, components, torque_scale, program=prog)
+        results.append(r)
+        if r.status not in ("ok", "zero"):
+            return zero(f"task {i}: {r.status}: {r.reason}", tuple(results))
+        ratios[i] = r.value / norm
+    b = int(np.argmin(ratios))
+    reason = "" if ratios[b] > 0 else f"task {b}: {results[b].reason}"
+    return GraspQuality(float(ratios[b]), b, ratios, tuple(results), reason, kind, components)
+
+
+# -- independent cross-checks ----------------------------------------------------------------------
+def max_wrench_cvxpy(grasp: Grasp, direction, components: str = "all", torque_scale: float = 1.0,
+                     solver: str = "CLARABEL") -> float:
+    """The eq. (15) LP of :func:`force_program`, solved by cvxpy instead of HiGHS (benchmark baseline)."""
+    import cvxpy as cp
+
+    rows = components_rows(components)
+    prog = force_program(grasp)
+    d_hat, _ = _direction(direction, rows, torque_scale)
+    alpha = cp.Variable(prog.W.shape[1], nonneg=True)
+    s = cp.Variable(nonneg=True)
+    cons = [prog.W[list(rows)] @ alpha == s * d_hat[list(rows)]]
+    if prog.bounded:
+        cons.append(prog.A_ub @ alpha <= prog.b_ub)
+    else:
+        cons.append(s <= 1.0)
+    problem = cp.Problem(cp.Maximize(s), cons)
+    problem.solve(solver=solver, **_CVXPY_OPTIONS.get(solver, {}))
+    value = float(s.value) if s.value is not None else 0.0
+    return value if prog.bounded or value < 0.5 else math.inf
+
+
+def socp_max_wrench(grasp: Grasp, direction, components: str = "all", torque_scale: float = 1.0,
+                    solver: str = "CLARABEL") -> float:
+    """Eq. (15) with the exact circular Coulomb cones (SOCP in cvxpy), for isotropic contacts.
+
+    The pyramid of eq. (11) is then an inscribed approximation and its LP value
+    converges to this one as ``n_s`` grows.  Only isotropic models are accepted:
+    an anisotropic limit set ``{t : |t| <= u^T M u}`` is not an ellipse (and not
+    even convex past ``mu_max / mu_min = 1.5``), so there is no exact second-order
+    cone for it; the anisotropic pyramid error is studied against a dense
+    conservative pyramid instead (notebook 04).
+
+    Examples
+    --------
+    >>> from fracgrasp.grasp import antipodal_grasp
+    >>> g = antipodal_grasp(0.01, 0.5, max_normal_force=10.0)
+    >>> round(socp_max_wrench(g, [0, 0, 0, 0, 0, 1]), 6)  # 2 mu f rho
+    0.1
+    """
+    import cvxpy as cp
+
+    mus = []
+    for c in grasp.contacts:
+        f = c.friction
+        if not (f.mxy == 0 and f.mxx == f.myy):
+            raise ValueError(f"socp_max_wrench needs isotropic friction, got {f!r}")
+        mus.append(f.mxx)
+    rows = components_rows(components)
+    d_hat, _ = _direction(direction, rows, torque_scale)
+    G = grasp_matrix(grasp)
+    n = grasp.n_contacts
+    f = cp.Variable(3 * n)
+    s = cp.Variable(nonneg=True)
+    cons = [G[list(rows)] @ f == s * d_hat[list(rows)]]
+    for i, mu in enumerate(mus):
+        cons.append(cp.SOC(mu * f[3 * i + 2], f[3 * i:3 * i + 2]))
+    if grasp.max_normal_force is not None:
+        cons.append(f[2::3] <= grasp.max_normal_force)
+    if grasp.max_total_normal_force is not None:
+        cons.append(cp.sum(f[2::3]) <= grasp.max_total_normal_force)
+    if grasp.actuator_limits is not None:
+        act = grasp.actuation_matrix
+        cons += [act @ f <= grasp.actuator_limits[:, 1], act @ f >= grasp.actuator_limits[:, 0]]
+    bounded = grasp.max_normal_force is not None or grasp.max_total_normal_force is not None
+    if not bounded:
+        cons.append(s <= 1.0)
+    cp.Problem(cp.Maximize(s), cons).solve(solver=solver, **_CVXPY_OPTIONS.get(solver, {}))
+    value = float(s.value) if s.value is not None else 0.0
+    return value if bounded or value < 0.5 else math.inf
+
+
+# -- the fast path for whole maps -----------------------------------------------------------------
+def fast_max_wrench(grasp: Grasp, rotations, translations, directions, components: str = "all",
+                    torque_scale: float = 1.0) -> np.ndarray:
+    """Eq. (15) for many rigid placements of one grasp at once, by hull ray shooting.
+
+    Candidate ``k`` is ``grasp.moved(rotations[k], translations[k])``.  With
+    per-contact normal limits the admissible forces are the polytope with
+    vertices ``{0, f_max g_ik}`` per contact, so the reachable wrenches form a
+    polytope (the L∞ GWS) whose H-form ``a_j . w <= b_j`` gives
+    ``s(d) = min_j b_j / (a_j . d)`` over ``a_j . d > 0`` -- one matrix product
+    for all directions.  Placements share the hull: for ``components='all'``
+    the direction is pulled back to the grasp's frame with ``Ad^-1`` and one hull
+    serves every placement; for ``'moment'`` (force free) the projection on
+    the torques depends on the translation seen from the grasp,
+    ``t_c = R^T t``, so one 3-D hull is built per distinct ``t_c``, and
+    placements that differ by a rotation about O share it.  A direction
+    with a component outside the span gets ``s = 0``.
+
+    Actuator limits and a total-force budget break the vertex description;
+    such grasps raise ``ValueError`` here and the planner falls back to
+    :func:`max_wrench`.
+
+    Parameters
+    ----------
+    grasp : Grasp
+        The canonical grasp (needs ``max_normal_force``).
+    rotations : array_like (N, 3, 3)
+    translations : array_like (N, 3)
+    directions : array_like (n_t, 6) or (N, n_t, 6)
+        Task directions at O.
+    components, torque_scale
+        As in :func:`max_wrench`.
+
+    Returns
+    -------
+    ndarray (N, n_t)
+        ``s = ||w*||`` in the ``[f; m / L]`` norm of the prescribed rows, as :func:`max_wrench`.
+    """
+    if grasp.max_normal_force is None:
+        raise ValueError("fast_max_wrench needs per-contact max_normal_force (otherwise w* is unbounded)")
+    if grasp.actuator_limits is not None or grasp.max_total_normal_force is not None:
+        raise ValueError("fast_max_wrench handles per-contact normal limits only; use max_wrench")
+    rows = list(components_rows(components))
+    R = np.asarray(rotations, dtype=float).reshape(-1, 3, 3)
+    t = np.asarray(translations, dtype=float).reshape(-1, 3)
+    n = R.shape[0]
+    D = np.asarray(directions, dtype=float)
+    if D.ndim == 2:
+        D = np.broadcast_to(D, (n,) + D.shape)
+    metric6 = wrench_scaling(torque_scale)
+    norms = np.linalg.norm((D * metric6)[..., rows], axis=-1)
+    if np.any(norms == 0):
+        raise ValueError("a direction has no component in the prescribed rows")
+    D = D / norms[..., None]
+    sets = contact_point_sets(grasp, "Linf")  # per contact, wrenches at the grasp's origin
+    out = np.zeros(D.shape[:2])
+    Rt = np.transpose(R, (0, 2, 1))
+    if components == "all":
+        poly = Polytope.from_points(minkowski_vertices([p * metric6 for p in sets], prune_last=False))
+        f_c = np.einsum("nij,ntj->nti", Rt, D[..., :3])
+        m_rel = D[..., 3:] - np.cross(t[:, None, :], D[..., :3])
+        m_c = np.einsum("nij,ntj->nti", Rt, m_rel)
+        dc = np.concatenate([f_c, m_c], axis=-1) * metric6
+        out = poly.reach(dc.reshape(-1, 6)).reshape(out.shape)
+        return out
+    metric = metric6[rows]
+    tc = np.einsum("nij,nj->ni", Rt, t)
+    keys = np.round(tc, 12)
+    uniq, inverse = np.unique(keys, axis=0, return_inverse=True)
+    inverse = inverse.reshape(-1)
+    dloc = np.einsum("nij,ntj->nti", Rt, D[..., 3:] if components == "moment" else D[..., :3])
+    for g, tcg in enumerate(uniq):
+        idx = np.nonzero(inverse == g)[0]
+        ad = adjoint(np.eye(3), tcg)[rows]
+        poly = Polytope.from_points(minkowski_vertices([(p @ ad.T) * metric for p in sets], prune_last=False))
+        out[idx] = poly.reach((dloc[idx] * metric).reshape(-1, len(rows))).reshape(len(idx), -1)
+    return out

@@ -1,3 +1,483 @@
-"""Placeholder: being written."""
+"""Friction-rig logs (§IV.A, §V.B.1): one CSV format, its loader/validator, sliding-phase extraction.
 
-__all__: list[str] = []
+The paper identifies friction by pressing a finger on the object with a small
+regulated normal force (load cell in the finger, PID loop with a Kalman filter)
+and sliding it in a few directions while a wrist F/T sensor measures the
+reaction.  One log file holds one such trial (or several, see ``direction_deg``
+and ``normal_setpoint_N``).
+
+File format (``fracgrasp-riglog/1``)
+------------------------------------
+Comment lines at the top, ``# key: value``, carry metadata.  Recognised keys:
+
+=======================  ====================================================
+``format``               ``fracgrasp-riglog/1``
+``simulated``            ``yes`` or ``no`` (required to say which)
+``material``             free text (``steel``, ``wood``, ``tomato``...)
+``seed``                 seed of the simulator (simulated logs)
+``contact_normal_ft``    inward contact normal (into the object) in the F/T
+                         sensor frame, three numbers; default ``0 0 1``
+``contact_tangent_x_ft`` contact tangent x axis (0 deg of ``direction_deg``) in
+                         the F/T frame, three numbers; default ``1 0 0``
+``sample_rate_hz``       logging rate (information only)
+=======================  ====================================================
+
+Then one CSV header line and one row per sample, with these columns (order free,
+extra columns kept):
+
+=====================  ======  ===========================================================
+column                 unit    meaning
+=====================  ======  ===========================================================
+``time_s``             s       sample time, strictly increasing
+``direction_deg``      deg     commanded sliding direction in the contact tangent plane,
+                               from tangent x towards tangent y (a person types it)
+``normal_setpoint_N``  N       normal-force set-point of the force loop (>= 0)
+``normal_raw_N``       N       finger load-cell reading, unfiltered
+``normal_filtered_N``  N       load-cell reading after the Kalman filter (what the PID sees)
+``ft_fx_N`` .. ``ft_fz_N``  N  wrist F/T force: force of the environment on the finger, in
+                               the sensor frame, bias *not* removed
+``ft_tx_Nm`` .. ``ft_tz_Nm`` N m  wrist F/T torque, same frame
+``phase``              --      ``free`` (no contact: F/T bias segment), ``press`` (normal
+                               force settling, no sliding), ``slide`` (sliding commanded),
+                               ``release``
+=====================  ======  ===========================================================
+
+Set-points must be non-negative everywhere and measured normal forces while
+sliding; before and during the approach (``free``, the start of ``press``) and
+in ``release`` the load cell reads noise around zero and may dip below.
+
+Extraction
+----------
+:func:`extract_sliding` keeps the steady part of each ``slide`` segment (after
+the stick-slip peak), removes the F/T bias (mean of the ``free`` samples),
+projects the force onto the contact tangent plane and returns per-sample
+``(direction, f_n, ||f_t||)``; :func:`sliding_table` reduces each
+(direction, set-point) segment to one row, the input of
+:func:`fracgrasp.fit_friction`.
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+__all__ = [
+    "FT_FORCE_COLUMNS",
+    "FT_TORQUE_COLUMNS",
+    "PHASES",
+    "RIG_LOG_COLUMNS",
+    "RIG_LOG_FORMAT",
+    "RigLog",
+    "RigLogError",
+    "SlidingSamples",
+    "extract_sliding",
+    "load_rig_log",
+    "load_rig_logs",
+    "sliding_table",
+    "write_rig_log",
+]
+
+RIG_LOG_FORMAT = "fracgrasp-riglog/1"
+"""Value of the ``format`` metadata key."""
+
+RIG_LOG_COLUMNS: dict[str, str] = {
+    "time_s": "s: sample time, strictly increasing",
+    "direction_deg": "deg: commanded sliding direction in the contact tangent plane",
+    "normal_setpoint_N": "N: normal-force set-point",
+    "normal_raw_N": "N: finger load cell, unfiltered",
+    "normal_filtered_N": "N: finger load cell after the Kalman filter",
+    "ft_fx_N": "N: wrist F/T force x (environment on finger, sensor frame, with bias)",
+    "ft_fy_N": "N: wrist F/T force y",
+    "ft_fz_N": "N: wrist F/T force z",
+    "ft_tx_Nm": "N m: wrist F/T torque x",
+    "ft_ty_Nm": "N m: wrist F/T torque y",
+    "ft_tz_Nm": "N m: wrist F/T torque z",
+    "phase": "free | press | slide | release",
+}
+"""The required columns and their units/meaning."""
+
+FT_FORCE_COLUMNS = ("ft_fx_N", "ft_fy_N", "ft_fz_N")
+FT_TORQUE_COLUMNS = ("ft_tx_Nm", "ft_ty_Nm", "ft_tz_Nm")
+NORMAL_COLUMNS = ("normal_setpoint_N", "normal_raw_N", "normal_filtered_N")
+PHASES = ("free", "press", "slide", "release")
+"""Allowed values of the ``phase`` column."""
+
+STICK_SETTLE_S: float = 0.1
+"""Time skipped after the stick-slip peak before sliding counts as steady (s).
+
+The simulated rig's slip oscillation decays within ~50 ms; a real rig's
+settle time should be checked on its traces (``skip_s`` overrides).
+"""
+
+
+class RigLogError(ValueError):
+    """A rig log that does not follow the format; names the file, the column and the row.
+
+    Attributes
+    ----------
+    file : str
+    column : str or None
+    row : int or None
+        1-based data row (the first sample is row 1).
+    line : int or None
+        1-based line in the file.
+    """
+
+    def __init__(self, file, message, column=None, row=None, line=None):
+        self.file, self.column, self.row, self.line = str(file), column, row, line
+        where = []
+        if column is not None:
+            where.append(f"column {column!r}")
+        if row is not None:
+            where.append(f"row {row}" + (f" (line {line})" if line is not None else ""))
+        elif line is not None:
+            where.append(f"line {line}")
+        prefix = f"{self.file}: " + (", ".join(where) + ": " if where else "")
+        super().__init__(prefix + message)
+
+
+@dataclass(frozen=True, eq=False)
+class RigLog:
+    """A validated rig log: its metadata and samples (numeric columns as floats).
+
+    Attributes
+    ----------
+    path : Path
+    metadata : dict of str
+    data : pandas.DataFrame
+    """
+
+    path: Path
+    metadata: dict = field(repr=False)
+    data: pd.DataFrame = field(repr=False)
+
+    @property
+    def simulated(self) -> bool:
+        """True when the header says ``simulated: yes``."""
+        return self.metadata.get("simulated", "").strip().lower() in ("yes", "true", "1")
+
+    @property
+    def material(self) -> str:
+        return self.metadata.get("material", "")
+
+    @property
+    def contact_frame(self) -> np.ndarray:
+        """Rows: contact tangent x, tangent y, inward normal, in the F/T sensor frame."""
+        return _contact_frame(self.path, self.metadata)
+
+
+@dataclass(frozen=True, eq=False)
+class SlidingSamples:
+    """Steady-sliding samples of one log: inputs of :func:`fracgrasp.fit_friction`.
+
+    Attributes
+    ----------
+    direction_rad : ndarray
+        Commanded sliding direction of each sample (rad).
+    normal_N : ndarray
+        Normal force (N), from the source chosen in :func:`extract_sliding`.
+    tangential_N : ndarray
+        ``||f_t||`` (N): bias-free F/T force projected on the contact tangent plane.
+    tangential_xy_N : ndarray, shape (n, 2)
+        The tangential force in contact-frame (tangent x, tangent y) components (N).
+    setpoint_N : ndarray
+        Normal-force set-point of each sample (N).
+    time_s : ndarray
+    segment : ndarray of int
+        Index of the ``slide`` segment each sample comes from.
+    static_peak_N : ndarray
+        Per segment: largest ``||f_t||`` of the whole slide segment (the stick-slip peak).
+    path : Path
+    """
+
+    direction_rad: np.ndarray = field(repr=False)
+    normal_N: np.ndarray = field(repr=False)
+    tangential_N: np.ndarray = field(repr=False)
+    tangential_xy_N: np.ndarray = field(repr=False)
+    setpoint_N: np.ndarray = field(repr=False)
+    time_s: np.ndarray = field(repr=False)
+    segment: np.ndarray = field(repr=False)
+    static_peak_N: np.ndarray = field(repr=False)
+    path: Path
+
+
+# -- reading ---------------------------------------------------------------------------------
+def _read_header(path: Path) -> tuple[dict, int]:
+    meta, n = {}, 0
+    with open(path, encoding="utf-8") as fh:
+        for line in fh:
+            if not line.startswith("#"):
+                break
+            n += 1
+            body = line[1:].strip()
+            if ":" in body:
+                key, value = body.split(":", 1)
+                meta[key.strip().lower()] = value.strip()
+    return meta, n
+
+
+def _vector(path, meta, key, default) -> np.ndarray:
+    text = meta.get(key, default)
+    try:
+        v = np.array([float(t) for t in text.replace(",", " ").split()])
+    except ValueError:
+        raise RigLogError(path, f"metadata {key!r} must be three numbers, got {text!r}") from None
+    if v.shape != (3,) or not np.all(np.isfinite(v)) or np.linalg.norm(v) == 0:
+        raise RigLogError(path, f"metadata {key!r} must be a non-zero 3-vector, got {text!r}")
+    return v / np.linalg.norm(v)
+
+
+def _contact_frame(path, meta) -> np.ndarray:
+    n = _vector(path, meta, "contact_normal_ft", "0 0 1")
+    tx = _vector(path, meta, "contact_tangent_x_ft", "1 0 0")
+    if abs(float(n @ tx)) > 1e-6:
+        raise RigLogError(path, f"metadata contact_tangent_x_ft {tx.tolist()} is not perpendicular to contact_normal_ft {n.tolist()}")
+    return np.vstack([tx, np.cross(n, tx), n])
+
+
+def load_rig_log(path) -> RigLog:
+    """Read and validate a rig log (format in the module docstring).
+
+    Raises
+    ------
+    RigLogError
+        (a ``ValueError``) naming the file, the column and the row for: a missing
+        or misspelled column (with the closest name found), a non-numeric value,
+        a NaN or empty value, a negative set-point or a negative normal force
+        while sliding, an unknown
+        phase, time not increasing, or a log without a ``slide`` phase.
+    """
+    path = Path(path)
+    meta, n_header = _read_header(path)
+    try:
+        raw = pd.read_csv(path, skiprows=n_header, dtype=str, keep_default_na=False)
+    except pd.errors.EmptyDataError:
+        raise RigLogError(path, "no column header and no samples", line=n_header + 1) from None
+    header_line = n_header + 1
+    present = [str(c).strip() for c in raw.columns]
+    raw.columns = present
+    unknown = [c for c in present if c not in RIG_LOG_COLUMNS]
+    for col in RIG_LOG_COLUMNS:
+        if col not in present:
+            close = difflib.get_close_matches(col, unknown, n=1, cutoff=0.6) or difflib.get_close_matches(
+                col.lower(), [u.lower() for u in unknown], n=1, cutoff=0.6
+            )
+            hint = f"; found {close[0]!r}: did you mean {col!r}?" if close else ""
+            raise RigLogError(path, f"missing required column{hint}", column=col, line=header_line)
+    if raw.empty:
+        raise RigLogError(path, "the log has no samples", line=header_line)
+
+    def where(i):  # data row index (0-based) -> (row, line)
+        return {"row": int(i) + 1, "line": header_line + int(i) + 1}
+
+    data = pd.DataFrame(index=raw.index)
+    for col in present:
+        if col == "phase":
+            phase = raw[col].str.strip().str.lower()
+            bad = ~phase.isin(PHASES)
+            if bad.any():
+                i = int(np.flatnonzero(bad.to_numpy())[0])
+                raise RigLogError(path, f"unknown phase {raw[col].iloc[i]!r}; expected one of {PHASES}", column=col, **where(i))
+            data[col] = phase
+            continue
+        if col not in RIG_LOG_COLUMNS:
+            data[col] = raw[col]  # extra columns are kept as text
+            continue
+        text = raw[col].str.strip()
+        values = pd.to_numeric(text, errors="coerce")
+        missing = text.eq("") | text.str.lower().isin(["nan", "na", "null", "none"])
+        nonnum = values.isna() & ~missing
+        if nonnum.any():
+            i = int(np.flatnonzero(nonnum.to_numpy())[0])
+            raise RigLogError(path, f"non-numeric value {raw[col].iloc[i]!r}", column=col, **where(i))
+        nan = values.isna() | ~np.isfinite(values.to_numpy(dtype=float))
+        if nan.any():
+            i = int(np.flatnonzero(np.asarray(nan))[0])
+            raise RigLogError(path, f"NaN or missing value {raw[col].iloc[i]!r}", column=col, **where(i))
+        data[col] = values.astype(float)
+
+    t = data["time_s"].to_numpy()
+    dt = np.diff(t)
+    if np.any(dt <= 0):
+        i = int(np.flatnonzero(dt <= 0)[0]) + 1
+        raise RigLogError(path, f"time must increase strictly, got {float(t[i - 1])!r} then {float(t[i])!r}", column="time_s", **where(i))
+    sliding = (data["phase"] == "slide").to_numpy()
+    for col in NORMAL_COLUMNS:
+        v = data[col].to_numpy()
+        bad = (v < 0) & (sliding | (col == "normal_setpoint_N"))
+        if bad.any():
+            i = int(np.flatnonzero(bad)[0])
+            raise RigLogError(path, f"negative normal force {float(v[i])!r} N during phase {data['phase'].iloc[i]!r}", column=col, **where(i))
+    if not (data["phase"] == "slide").any():
+        raise RigLogError(path, "the log has no sliding phase (no row with phase 'slide')", column="phase")
+    _contact_frame(path, meta)  # validate the metadata vectors now
+    return RigLog(path, meta, data)
+
+
+def load_rig_logs(source, pattern: str = "*.csv") -> list[RigLog]:
+    """Load every log in a folder (matching ``pattern``, sorted by name) or an iterable of paths."""
+    if isinstance(source, (str, Path)) and Path(source).is_dir():
+        files = sorted(Path(source).glob(pattern))
+    else:
+        files = [Path(p) for p in source]
+    return [load_rig_log(p) for p in files]
+
+
+def write_rig_log(path, data: pd.DataFrame, metadata: dict, float_format: str = "%.4g") -> Path:
+    """Write samples and metadata in the rig-log format; the result passes :func:`load_rig_log`.
+
+    Parameters
+    ----------
+    path : path-like
+    data : pandas.DataFrame
+        At least the columns of :data:`RIG_LOG_COLUMNS`.
+    metadata : dict
+        Header keys; ``format`` is added.  Must say ``simulated``.
+    float_format : str
+        ``%``-format of the numbers (4 significant digits: 1 mN at 1-10 N, below
+        the noise of any load cell or F/T sensor at these forces).
+    """
+    path = Path(path)
+    missing = [c for c in RIG_LOG_COLUMNS if c not in data.columns]
+    if missing:
+        raise ValueError(f"data is missing rig-log columns {missing}")
+    if "simulated" not in metadata:
+        raise ValueError("metadata must say whether the log is simulated ('simulated': 'yes'/'no')")
+    meta = {"format": RIG_LOG_FORMAT, **metadata}
+    cols = list(RIG_LOG_COLUMNS) + [c for c in data.columns if c not in RIG_LOG_COLUMNS]
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with open(path, "w", encoding="utf-8", newline="") as fh:
+        for key, value in meta.items():
+            fh.write(f"# {key}: {value}\n")
+        data[cols].to_csv(fh, index=False, float_format=float_format, lineterminator="\n")
+    return path
+
+
+# -- extraction ------------------------------------------------------------------------------
+def _segments(mask: np.ndarray) -> list[tuple[int, int]]:
+    """``[start, stop)`` index ranges of the runs of True in ``mask``."""
+    edges = np.diff(np.concatenate([[0], mask.astype(int), [0]]))
+    return list(zip(np.flatnonzero(edges == 1), np.flatnonzero(edges == -1), strict=True))
+
+
+def extract_sliding(
+    log: RigLog,
+    *,
+    skip_s: float | None = None,
+    normal_source: str = "filtered",
+    remove_bias: bool = True,
+) -> SlidingSamples:
+    """Steady-sliding samples ``(direction, f_n, ||f_t||)`` of a rig log.
+
+    Parameters
+    ----------
+    log : RigLog
+    skip_s : float or None
+        Time skipped at the start of each ``slide`` segment (s).  ``None``: skip to
+        :data:`STICK_SETTLE_S` after the stick-slip peak (the largest ``||f_t||`` in
+        the first half of the segment).
+    normal_source : {'filtered', 'raw', 'ft'}
+        Normal force from the Kalman-filtered load cell, the raw load cell, or the
+        F/T sensor's normal component.
+    remove_bias : bool
+        Subtract the mean F/T reading of the ``free`` phase (the sensor bias).
+
+    Raises
+    ------
+    RigLogError
+        When the bias is to be removed and there is no ``free`` phase, or when a
+        slide segment has no steady samples left after ``skip_s``.
+    """
+    if normal_source not in ("filtered", "raw", "ft"):
+        raise ValueError(f"normal_source must be 'filtered', 'raw' or 'ft', got {normal_source!r}")
+    d = log.data
+    frame = log.contact_frame
+    force = d[list(FT_FORCE_COLUMNS)].to_numpy()
+    if remove_bias:
+        free = (d["phase"] == "free").to_numpy()
+        if not free.any():
+            raise RigLogError(log.path, "no 'free' (pre-contact) samples to estimate the F/T bias from; "
+                              "pass remove_bias=False if the log is already bias-free", column="phase")
+        force = force - force[free].mean(axis=0)
+    local = force @ frame.T  # (tangent x, tangent y, normal) components
+    ft_xy = local[:, :2]
+    ft_mag = np.hypot(ft_xy[:, 0], ft_xy[:, 1])
+    normal = {
+        "filtered": d["normal_filtered_N"].to_numpy(),
+        "raw": d["normal_raw_N"].to_numpy(),
+        "ft": -local[:, 2],  # the object pushes the finger back along -n
+    }[normal_source]
+    t = d["time_s"].to_numpy()
+    keep = np.zeros(len(d), dtype=bool)
+    seg_id = np.full(len(d), -1)
+    peaks = []
+    for k, (a, b) in enumerate(_segments((d["phase"] == "slide").to_numpy())):
+        if skip_s is None:
+            half = a + max(1, (b - a) // 2)
+            start_t = t[a + int(np.argmax(ft_mag[a:half]))] + STICK_SETTLE_S
+        else:
+            start_t = t[a] + float(skip_s)
+        sel = np.arange(a, b)[t[a:b] >= start_t]
+        if sel.size == 0:
+            raise RigLogError(log.path, f"slide segment at t = {t[a]:.3f} s has no steady samples after skipping "
+                              f"to t = {start_t:.3f} s", column="time_s", row=int(a) + 1)
+        keep[sel] = True
+        seg_id[sel] = k
+        peaks.append(float(ft_mag[a:b].max()))
+    return SlidingSamples(
+        direction_rad=np.radians(d["direction_deg"].to_numpy()[keep]),
+        normal_N=normal[keep],
+        tangential_N=ft_mag[keep],
+        tangential_xy_N=ft_xy[keep],
+        setpoint_N=d["normal_setpoint_N"].to_numpy()[keep],
+        time_s=t[keep],
+        segment=seg_id[keep],
+        static_peak_N=np.array(peaks),
+        path=log.path,
+    )
+
+
+def sliding_table(logs, **extract_kwargs) -> pd.DataFrame:
+    """One row per steady slide segment of each log: the points of Fig. 8(a)-(f).
+
+    ``tangential_N`` is the norm of the segment's *mean* tangential force vector,
+    which (unlike the mean of per-sample norms) is not inflated by sensor noise.
+
+    Columns: ``file, material, purpose`` (header key, '' if absent), ``simulated, direction_deg, normal_setpoint_N,
+    normal_N, tangential_N, tangential_std_N, n_samples, static_peak_N, mu,
+    friction_angle_deg`` (direction of the friction force on the finger minus
+    the commanded direction, 180 for friction exactly opposing sliding).
+    """
+    if isinstance(logs, RigLog):
+        logs = [logs]
+    rows = []
+    for log in logs:
+        s = extract_sliding(log, **extract_kwargs)
+        for k in np.unique(s.segment):
+            m = s.segment == k
+            mean_xy = s.tangential_xy_N[m].mean(axis=0)
+            ft = float(np.hypot(*mean_xy))
+            fn = float(s.normal_N[m].mean())
+            direction = round(float(np.degrees(s.direction_rad[m].mean())), 9)  # typed degrees, no round-off
+            angle = (math.degrees(math.atan2(mean_xy[1], mean_xy[0])) - direction) % 360.0
+            rows.append({
+                "file": log.path.name,
+                "material": log.material,
+                "purpose": log.metadata.get("purpose", ""),
+                "simulated": log.simulated,
+                "direction_deg": direction,
+                "normal_setpoint_N": float(s.setpoint_N[m].mean()),
+                "normal_N": fn,
+                "tangential_N": ft,
+                "tangential_std_N": float(s.tangential_N[m].std(ddof=1)) if m.sum() > 1 else math.nan,
+                "n_samples": int(m.sum()),
+                "static_peak_N": s.static_peak_N[k],
+                "mu": ft / fn,
+                "friction_angle_deg": angle,
+            })
+    return pd.DataFrame(rows)

@@ -1,0 +1,544 @@
+"""One crop's harvest plan: everything the crop report shows, computed from its parameters.
+
+:func:`plan_harvest` chains the paper's pipeline for one crop
+(:class:`fracgrasp.crops.CropParameters`):
+
+1. the failure task, eq. (9) (:func:`fracgrasp.failure_wrench`), and, when no
+   wrench fails the stem within Δ and Θ, the smallest relaxation that would;
+2. the skin friction, eq. (10): identified from a rig log with its intervals
+   (:func:`fracgrasp.fit_friction`) or taken from the given coefficients, with
+   the convexity check of its polar curve;
+3. the Q map over candidate grasps and the recommended grasp, eq. (14)
+   (:mod:`fracgrasp.planner`), its GWS (§IV.B) and the least squeeze that
+   delivers the failure wrench against the bruise limit;
+4. the arm feasibility of the recommended grasp (:mod:`fracgrasp.robots`);
+5. warnings in words.
+
+The report notebook (``notebooks/07_crop_report.ipynb``) and the explorer
+(``notebooks/08_explore.ipynb``) only display a :class:`HarvestPlan`; the
+plotting helpers here draw its parts so both notebooks draw them the same way.
+A piece whose dependency is not available is recorded in
+:attr:`HarvestPlan.unavailable` with the reason, never replaced by a made-up number.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from functools import lru_cache
+
+import numpy as np
+
+from .crops import CropParameters
+
+__all__ = [
+    "FrictionEstimate",
+    "TaskResult",
+    "HarvestPlan",
+    "friction_estimate",
+    "failure_task",
+    "plan_harvest",
+    "GRIPPER_FORCE_LIMITS_N",
+    "ROBOT_OF_GRIPPER",
+    "finger_force_limit",
+    "strategy_tasks",
+    "excluded_strategies",
+    "fruit_model",
+    "arm_check",
+    "plot_failure_envelope",
+    "plot_friction",
+    "plot_q_map",
+    "plot_gws",
+]
+
+
+# -- friction ------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class FrictionEstimate:
+    """The skin friction a report uses, and where it came from.
+
+    Attributes
+    ----------
+    model : AnisotropicFriction
+        Eq. (10), after ``friction_scale``.
+    source : str
+        ``'log'`` (identified from a rig log) or ``'coefficients'`` (given).
+    fit : FrictionFit or None
+        The identification (intervals, R²) when from a log.
+    convexity : ConvexityReport
+        Whether the polar curve bounds a convex set (§IV.A; the paper's pyramid
+        over-claims friction when it does not).
+    scale : float
+        The ``friction_scale`` applied to M.
+    """
+
+    model: object
+    source: str
+    fit: object | None
+    convexity: object
+    scale: float
+
+    def intervals(self) -> dict[str, tuple[float, float]] | None:
+        """95 % intervals of (mxx, mxy, myy), scaled like the model; None when given."""
+        if self.fit is None:
+            return None
+        iv = np.asarray(self.fit.intervals) * self.scale
+        return {k: (float(iv[i, 0]), float(iv[i, 1])) for i, k in enumerate(("mxx", "mxy", "myy"))}
+
+
+def friction_estimate(p: CropParameters) -> FrictionEstimate:
+    """The friction model of a crop: fitted from ``p.friction_log`` or from the coefficients."""
+    from .friction import AnisotropicFriction
+
+    fit = None
+    if p.friction_log is not None:
+        fit = _fit_log(p.friction_log)
+        base = fit.friction
+        source = "log"
+    else:
+        base = AnisotropicFriction(*p.friction_coefficients)
+        source = "coefficients"
+    s = p.friction_scale
+    model = AnisotropicFriction(base.mxx * s, base.mxy * s, base.myy * s)
+    return FrictionEstimate(model, source, fit, model.convexity(), s)
+
+
+def _fit_log(path):
+    """Load a rig log (:mod:`fracgrasp.riglogs`), reduce its steady slides and fit eq. (10).
+
+    One point per slide segment (:func:`fracgrasp.riglogs.sliding_table`), as in
+    Fig. 8(a)-(c); the intervals are the fit's Student-t intervals.
+    """
+    from .identification import fit_friction
+    from .riglogs import load_rig_log, sliding_table
+
+    table = sliding_table(load_rig_log(path))
+    return fit_friction(
+        np.radians(table["direction_deg"].to_numpy()),
+        table["normal_N"].to_numpy(),
+        table["tangential_N"].to_numpy(),
+    )
+
+
+# -- the failure task ----------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class TaskResult:
+    """Eq. (9) for the crop, and the task the grasp must deliver.
+
+    Attributes
+    ----------
+    failure : FailureWrench
+        Eq. (9) with the crop's Δ and Θ.
+    task : FailureWrench
+        ``failure`` when feasible; otherwise the cheaper of the two relaxed
+        problems (Δ raised with Θ kept, or Θ raised with Δ kept).
+    relaxation : str
+        '' when feasible, otherwise the relaxation in words (degrees or mm).
+    """
+
+    failure: object
+    task: object
+    relaxation: str
+
+    @property
+    def feasible(self) -> bool:
+        return bool(self.failure.feasible)
+
+
+def failure_task(p: CropParameters) -> TaskResult:
+    """Eq. (9) for the crop's stem; when infeasible, the smallest relaxation and its wrench."""
+    from .failure import failure_wrench
+
+    material, section = p.material(), p.section()
+    limits = p.motion_limits()
+    w = failure_wrench(material, section, p.stem_length, **limits)
+    if w.feasible:
+        return TaskResult(w, w, "")
+    options = []
+    if w.required_max_twist is not None:
+        options.append(({**limits, "max_twist": w.required_max_twist * (1 + 1e-9)},
+                        f"Θ ≥ {math.degrees(w.required_max_twist):.1f}° (with Δ kept)"))
+    if p.max_deflection is not None and w.required_max_deflection is not None:
+        options.append(({**limits, "max_deflection": w.required_max_deflection * (1 + 1e-9)},
+                        f"Δ ≥ {w.required_max_deflection * 1e3:.2f} mm tip deflection (with Θ kept)"))
+    elif w.required_max_bend_angle is not None:
+        options.append(({**limits, "max_bend_angle": w.required_max_bend_angle * (1 + 1e-9)},
+                        f"Δ ≥ {math.degrees(w.required_max_bend_angle):.1f}° (with Θ kept)"))
+    solved = [(failure_wrench(material, section, p.stem_length, **lim), text) for lim, text in options]
+    solved = [(r, t) for r, t in solved if r.feasible]
+    if not solved:
+        return TaskResult(w, w, "no relaxation of Δ or Θ alone makes the task feasible")
+    best, text = min(solved, key=lambda rt: rt[0].norm)
+    others = [t for r, t in solved if r is not best]
+    words = f"needs {text}" + (f"; or {others[0]}" if others else "")
+    return TaskResult(w, best, words)
+
+
+# -- the plan ------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class HarvestPlan:
+    """Everything a crop report shows; see :func:`plan_harvest`.
+
+    ``unavailable`` maps a section name (``'q_map'``, ``'arm'``, ...) to the
+    reason it could not be computed; those attributes are then None.
+    """
+
+    params: CropParameters
+    task: TaskResult
+    friction: FrictionEstimate
+    q_map: object | None = None
+    recommendation: object | None = None
+    grasp: object | None = None
+    gws: object | None = None
+    squeeze: object | None = None
+    arm: object | None = None
+    warnings: tuple[str, ...] = ()
+    unavailable: dict[str, str] = field(default_factory=dict)
+
+    @property
+    def strategy(self) -> str | None:
+        rec = self.recommendation
+        return getattr(rec, "strategy", None) if rec is not None else None
+
+    def results(self) -> dict[str, object]:
+        """The key numbers for the batch index (JSON-ready, SI with units in the names)."""
+        t = self.task
+        out: dict[str, object] = {
+            "failure_mode": t.failure.mode,
+            "task_feasible": t.feasible,
+            "relaxation": t.relaxation,
+            "M_b_Nm": _num(t.task.M_b),
+            "M_t_Nm": _num(t.task.M_t),
+            "eq9_M_b_Nm": _num(t.task.M_b),
+            "eq9_M_t_Nm": _num(t.task.M_t),
+            "friction_source": self.friction.source,
+            "friction_convex": bool(self.friction.convexity.convex),
+            "bruise_limit_N": self.params.bruise_limit,
+            "strategy": self.strategy,
+            "Q": None,
+            "squeeze_N": None,
+            "squeeze_ok": None,
+            "arm_feasible": None,
+            "unavailable": dict(self.unavailable),
+        }
+        rec = self.recommendation
+        if rec is not None:
+            out["Q"] = _num(rec.ratio)
+            out["grasp"] = {
+                "part": rec.part,
+                "parameter": rec.parameter,
+                "azimuth_deg": math.degrees(rec.azimuth_rad),
+                "roll_deg": math.degrees(rec.roll_rad),
+                "description": str(rec),
+            }
+            out["ratios_by_strategy"] = {k: _num(v) for k, v in rec.ratios_by_strategy.items()}
+            w = strategy_tasks(t)[rec.strategy]  # the wrench the recommended grasp applies
+            out["M_b_Nm"], out["M_t_Nm"] = _num(w[3]), _num(w[5])
+        sq = self.squeeze
+        if sq is not None:
+            out["squeeze_N"] = _num(sq.max_normal_force) if sq.status != "slip" else None
+            out["squeeze_ok"] = bool(sq.status != "slip" and sq.max_normal_force <= self.params.bruise_limit * (1 + 1e-9))
+        if self.arm is not None:
+            out["arm_feasible"] = bool(self.arm.feasible)
+            out["arm_reason"] = self.arm.reason
+        return out
+
+
+def _num(x):
+    if x is None:
+        return None
+    x = float(x)
+    return x if math.isfinite(x) else None
+
+
+GRIPPER_FORCE_LIMITS_N: dict[str, float | None] = {"crs": None, "panda": 70.0}
+"""Default per-finger force limit of each gripper, N, when ``gripper_force_limit_N`` is empty.
+
+Panda: the Franka Hand's continuous grasping force, 70 N (Franka Emika
+datasheet).  CRS: the paper gives no force limit for its gripper, so none is
+assumed and only the crop's bruise limit bounds the squeeze.
+"""
+
+ROBOT_OF_GRIPPER = {"crs": "lwr", "panda": "panda"}
+"""Arm that carries each gripper: the paper's CRS gripper on the KUKA LWR IV (§V.A), the Franka Hand on the Panda."""
+
+
+def finger_force_limit(p: CropParameters) -> float:
+    """The normal-force limit per finger the grasp may use: the bruise limit or the gripper's, whichever is lower."""
+    grip = p.gripper_force_limit if p.gripper_force_limit is not None else GRIPPER_FORCE_LIMITS_N[p.gripper]
+    return p.bruise_limit if grip is None else min(p.bruise_limit, grip)
+
+
+def strategy_tasks(task: TaskResult) -> dict[str, np.ndarray]:
+    """The alternative failure wrenches at O the planner compares (each fails the stem on its own).
+
+    ``bend``: pure bending at the failure moment, if Δ allows it; ``twist``: pure
+    torsion, if Θ allows it; ``bend+twist``: the eq. (9) optimum when it is
+    combined.  When the task is infeasible, only the relaxed optimum.
+    """
+    w = task.failure
+    if not task.feasible:
+        r = task.task
+        name = {"bending": "bend", "torsion": "twist"}.get(r.mode, "bend+twist")
+        return {name: np.asarray(r.wrench, dtype=float)}
+    tasks: dict[str, np.ndarray] = {}
+    tol = 1 + 1e-9
+    if w.pure_bending_moment <= w.M_b_max * tol:
+        tasks["bend"] = np.array([0, 0, 0, w.pure_bending_moment, 0, 0], dtype=float)
+    if w.pure_torsion_moment <= w.M_t_max * tol:
+        tasks["twist"] = np.array([0, 0, 0, 0, 0, w.pure_torsion_moment], dtype=float)
+    if w.mode == "combined" or not tasks:
+        tasks["bend+twist"] = np.asarray(w.wrench, dtype=float)
+    return tasks
+
+
+def excluded_strategies(task: TaskResult) -> dict[str, str]:
+    """Pure bending or pure torsion left out of :func:`strategy_tasks`, with the reason in words."""
+    w = task.failure
+    out: dict[str, str] = {}
+    if not task.feasible:
+        return out
+    if w.pure_bending_moment > w.M_b_max * (1 + 1e-9):
+        out["bend"] = (f"pure bending fails the stem at {w.pure_bending_moment:.4g} N·m, "
+                       f"beyond the {w.M_b_max:.4g} N·m that Δ allows")
+    if w.pure_torsion_moment > w.M_t_max * (1 + 1e-9):
+        out["twist"] = (f"pure torsion fails the stem at {w.pure_torsion_moment:.4g} N·m, "
+                        f"beyond the {w.M_t_max:.4g} N·m that Θ allows")
+    return out
+
+
+def fruit_model(p: CropParameters):
+    """The planner's object: the fruit body hanging from a stem of the virtual-cylinder radius."""
+    from .planner import Fruit
+
+    return Fruit(p.fruit_radius, p.section().c, p.stem_length, body_polar=p.fruit_length / 2.0)
+
+
+def plan_harvest(p: CropParameters, *, arm: bool = True) -> HarvestPlan:
+    """The whole pipeline for one crop (see the module docstring).
+
+    ``arm=False`` skips the inverse kinematics (the explorer's live redraws).
+    """
+    from .planner import quality_map
+    from .quality import contact_forces
+    from .wrench_space import grasp_wrench_space
+
+    task = failure_task(p)
+    friction = friction_estimate(p)
+    warnings: list[str] = []
+    unavailable: dict[str, str] = {}
+    if not friction.convexity.convex:
+        warnings.append(
+            f"non-convex friction curve: {friction.convexity}; "
+            + ("the conservative pyramid is used" if p.conservative_cones else "the paper's pyramid over-claims friction here")
+        )
+    if not task.feasible:
+        warnings.append(
+            f"infeasible task: no wrench fails the stem within Δ and Θ ({task.failure.active_limit}); {task.relaxation}"
+        )
+    fmax = finger_force_limit(p)
+    fruit = fruit_model(p)
+    n_stem = max(1, p.map_positions // 3)
+    sites = fruit.sites(n_stem, max(2, p.map_positions - n_stem))
+    n_az = max(2, p.map_orientations // 2)
+    azimuths = np.linspace(0.0, math.pi, n_az, endpoint=False)
+    rolls = np.linspace(0.0, math.pi, p.map_orientations, endpoint=False)
+    tasks = strategy_tasks(task)
+    qmap = quality_map(sites, friction.model, tasks, fmax, azimuths, rolls, n_sides=p.n_sides,
+                       conservative_cones=p.conservative_cones)
+    rec = qmap.recommend(bruise_limit=p.bruise_limit)
+    site = qmap.sites[rec.index[0]]
+    grasp = site.world_grasp(friction.model, rec.azimuth_rad, rec.roll_rad, max_normal_force=fmax,
+                             n_sides=p.n_sides, conservative_cones=p.conservative_cones)
+    w_task = tasks[rec.strategy]
+    squeeze = contact_forces(grasp, w_task, objective="max", components="moment")
+    gws = grasp_wrench_space(grasp, kind="Linf", components="moment")
+    if squeeze.status == "slip":
+        warnings.append(f"the recommended grasp would slip: {squeeze.reason}")
+    elif rec.ratio < 1.0:
+        warnings.append(
+            f"the best grasp cannot deliver the failure wrench within {fmax:.3g} N per finger (Q = {rec.ratio:.3g}): "
+            f"it needs {squeeze.max_normal_force:.3g} N, so it would slip at the allowed squeeze"
+        )
+    if squeeze.status != "slip" and squeeze.max_normal_force > p.bruise_limit * (1 + 1e-9):
+        warnings.append(f"squeeze {squeeze.max_normal_force:.3g} N per finger exceeds the bruise limit {p.bruise_limit:.3g} N")
+    arm_result = None
+    if arm:
+        try:
+            arm_result = arm_check(p, task, site, rec, squeeze, w_task)
+        except Exception as exc:  # the arm is one section of the report; say why it is missing
+            unavailable["arm"] = f"{type(exc).__name__}: {exc}"
+        if arm_result is not None and not arm_result.feasible:
+            warnings.append(f"arm not feasible: {arm_result.reason}")
+    else:
+        unavailable["arm"] = "skipped (arm=False)"
+    return HarvestPlan(p, task, friction, q_map=qmap, recommendation=rec, grasp=grasp, gws=gws, squeeze=squeeze,
+                       arm=arm_result, warnings=tuple(warnings), unavailable=unavailable)
+
+
+@lru_cache(maxsize=2)
+def _robot(name: str):
+    from .robots import load_robot
+
+    return load_robot(name)
+
+
+def arm_check(p: CropParameters, task: TaskResult, site, rec, squeeze, w_task):
+    """Arm feasibility (:func:`fracgrasp.robots.arm_feasibility`) of the recommended grasp.
+
+    The crop's O is at ``p.crop_position`` with the object's axes along the
+    base's (stem up, fruit hanging below); the gripper approaches horizontally,
+    from the robot's side, perpendicular to its closing axis.  The failure
+    motion is the rotation about O that bends (about x, limit Δ) or twists
+    (about the stem, limit Θ); for a combined task the one closer to its limit.
+    """
+    import pinocchio as pin
+
+    from .robots import arm_feasibility, grasp_frame_from_contacts
+
+    robot = _robot(ROBOT_OF_GRIPPER[p.gripper])
+    R, t = site.placement(rec.azimuth_rad)
+    p1, p2 = site.contacts @ R.T + t
+    approach = R[:, 1].copy()
+    position = np.asarray(p.crop_position, dtype=float)
+    if approach[:2] @ position[:2] < 0:
+        approach = -approach
+    grasp_pose = grasp_frame_from_contacts(p1, p2, approach)
+    placement = pin.SE3(np.eye(3), position)
+    r = task.task
+    bend_angle = r.bend_angle or 0.0
+    twist = r.twist or 0.0
+    limit_bend = p.max_bend_angle if p.max_bend_angle is not None else math.inf
+    use_twist = rec.strategy == "twist" or (rec.strategy != "bend" and twist / p.max_twist >= bend_angle / limit_bend)
+    if use_twist:
+        axis, angle, limit = np.array([0.0, 0.0, 1.0]), twist, p.max_twist
+    else:
+        axis, angle, limit = np.array([1.0, 0.0, 0.0]), bend_angle, limit_bend
+    wrench = squeeze.wrench if squeeze.status != "slip" else w_task
+    opening = 0.5 * float(np.linalg.norm(p1 - p2))
+    return arm_feasibility(robot, grasp_pose, placement, wrench, axis, angle, limit, opening=opening)
+
+
+# -- drawing -------------------------------------------------------------------
+
+
+def plot_failure_envelope(ax, plan_or_params, task: TaskResult | None = None, n: int = 181):
+    """The failure boundary in the (M_b, M_t) plane, the Δ/Θ box and the optimum of eq. (9)."""
+    from .failure import failure_boundary
+
+    p = plan_or_params.params if isinstance(plan_or_params, HarvestPlan) else plan_or_params
+    task = task if task is not None else (plan_or_params.task if isinstance(plan_or_params, HarvestPlan) else failure_task(p))
+    w = task.failure
+    mb, mt = failure_boundary(p.material(), p.section(), np.linspace(0.0, math.pi / 2, n))
+    ax.plot(mb, mt, "k-", lw=2, label="failure boundary (virtual cylinder)")
+    top = max(float(np.max(mb)), float(np.max(mt)))
+    bx = min(w.M_b_max, 1.5 * top)
+    by = min(w.M_t_max, 1.5 * top)
+    ax.fill_between([0, bx], 0, by, color="tab:green", alpha=0.12, label="allowed by Δ and Θ")
+    ax.plot([0, bx, bx], [by, by, 0], color="tab:green", lw=1)
+    if w.feasible:
+        ax.plot([w.M_b], [w.M_t], "o", color="tab:red", ms=9, label=f"eq. (9) optimum ({w.mode})")
+    else:
+        t = task.task
+        ax.plot([t.M_b], [t.M_t], "v", color="tab:orange", ms=9, label="optimum after relaxation")
+    ax.set_xlim(0, 1.15 * max(top, bx if w.M_b_max < 1.5 * top else 0))
+    ax.set_ylim(0, 1.15 * max(top, by if w.M_t_max < 1.5 * top else 0))
+    ax.set_xlabel("bending moment M_b (N m)")
+    ax.set_ylabel("twisting moment M_t (N m)")
+    ax.legend(fontsize=8, loc="upper right")
+    return ax
+
+
+def plot_friction(ax, plan: HarvestPlan, n_sides: int | None = None):
+    """Polar plot (in Cartesian axes) of μ(φ) = uᵀMu with the pyramid the grasp uses."""
+    from .friction import friction_pyramid
+
+    f = plan.friction.model
+    phi = np.linspace(0, 2 * np.pi, 361)
+    r = f.mu(phi)
+    ax.plot(r * np.cos(phi), r * np.sin(phi), "k-", label="μ(φ) = uᵀMu, eq. (10)")
+    n_sides = n_sides or plan.params.n_sides
+    for conservative, style in ((False, "--"), (True, "-")):
+        if conservative is False and plan.friction.convexity.convex:
+            continue
+        pyr = friction_pyramid(f, n_sides, conservative=conservative)
+        g = np.asarray(pyr.generators)
+        g = np.vstack([g, g[:1]])
+        kind = "conservative" if conservative else "paper's"
+        ax.plot(g[:, 0], g[:, 1], style, marker=".", label=f"{kind} {n_sides}-sided pyramid")
+    ax.set_aspect("equal")
+    ax.axhline(0, color="0.8", lw=0.5)
+    ax.axvline(0, color="0.8", lw=0.5)
+    ax.set_xlabel("tangential / normal force along x")
+    ax.set_ylabel("along y")
+    ax.legend(fontsize=8, loc="lower right")
+    return ax
+
+
+def _site_labels(q_map) -> list[str]:
+    out = []
+    for site in q_map.sites:
+        if site.part == "body":
+            out.append(f"body {math.degrees(site.parameter):.0f}°")
+        else:
+            out.append(f"{site.part} {site.parameter * 1e3:.1f} mm")
+    return out
+
+
+def plot_q_map(ax, plan: HarvestPlan, strategy: str | None = None):
+    """Fig. 9 style: the ratio ||w*|| / ||w_y|| of a strategy (default: the recommended one) over
+    grasp site and gripper roll (best azimuth), with the Q = 1 contour and the recommendation marked."""
+    if plan.q_map is None:
+        ax.text(0.5, 0.5, "Q map not available:\n" + plan.unavailable.get("q_map", ""), ha="center", va="center",
+                wrap=True, transform=ax.transAxes)
+        ax.set_axis_off()
+        return ax
+    qm = plan.q_map
+    rec = plan.recommendation
+    strategy = strategy or rec.strategy
+    t = qm.task_names.index(strategy)
+    ratio = np.nanmax(qm.ratios[..., t], axis=1)  # (site, roll): best azimuth
+    rolls = np.degrees(qm.rolls_rad)
+    img = ax.imshow(ratio.T, origin="lower", aspect="auto", cmap="jet",
+                    extent=(-0.5, len(qm.sites) - 0.5, rolls[0], rolls[-1] + (rolls[1] - rolls[0] if len(rolls) > 1 else 1)))
+    ax.figure.colorbar(img, ax=ax, label=f"{strategy}: ||w*|| / ||w_y||")
+    if np.nanmax(ratio) > 1 > np.nanmin(ratio):
+        step = rolls[1] - rolls[0] if len(rolls) > 1 else 1.0
+        ax.contour(np.arange(len(qm.sites)), rolls + step / 2, ratio.T, levels=[1.0], colors="w", linewidths=1.5)
+    if strategy == rec.strategy:
+        step = rolls[1] - rolls[0] if len(rolls) > 1 else 1.0
+        ax.plot([rec.index[0]], [math.degrees(rec.roll_rad) + step / 2], "w*", ms=16, mec="k")
+    ax.set_xticks(range(len(qm.sites)), _site_labels(qm), rotation=60, fontsize=7)
+    ax.set_ylabel("gripper roll (deg)")
+    ax.set_title(f"Q map ({strategy}); white line: Q = 1", fontsize=10)
+    return ax
+
+
+def plot_gws(ax, plan: HarvestPlan):
+    """The moment part of the recommended grasp's GWS (§IV.B, L∞, per-finger limit), cut by the
+    (M_x, M_z) = (bend, twist) plane, with the failure wrenches of every strategy."""
+    if plan.gws is None:
+        ax.text(0.5, 0.5, "GWS not available", ha="center", va="center", transform=ax.transAxes)
+        ax.set_axis_off()
+        return ax
+    gws = plan.gws
+    angles = np.linspace(0, 2 * np.pi, 241)
+    dirs = np.zeros((angles.size, 3))
+    dirs[:, 0], dirs[:, 2] = np.cos(angles), np.sin(angles)
+    reach = gws.reach(dirs)
+    ax.fill(reach * np.cos(angles), reach * np.sin(angles), color="tab:blue", alpha=0.25,
+            label=f"GWS at {finger_force_limit(plan.params):.3g} N per finger")
+    for name, w in strategy_tasks(plan.task).items():
+        ax.plot([w[3]], [w[5]], "o" if name == plan.strategy else "s", ms=8, label=f"failure wrench: {name}")
+    ax.axhline(0, color="0.7", lw=0.5)
+    ax.axvline(0, color="0.7", lw=0.5)
+    ax.set_xlabel("M_x, bending (N m)")
+    ax.set_ylabel("M_z, twisting (N m)")
+    ax.legend(fontsize=8, loc="upper right")
+    return ax

@@ -1,0 +1,220 @@
+"""Crop batches: papermill injects parameters, failures are recorded, re-runs skip, backends agree.
+
+Each report costs a kernel start, so the batch runs once per module (a tiny
+three-crop table, one row deliberately bad, tiny Q maps) and the tests read
+what it left behind.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+
+import nbformat
+import pytest
+
+from fracgrasp import batch
+from fracgrasp.__main__ import main
+
+TABLE = """\
+# three crops for the batch tests; 'bad' has a negative stem radius on purpose
+crop_name,stem_radius_mm,stem_radius_mm_src,youngs_modulus_MPa,youngs_modulus_MPa_src,notes
+tomato,1.5,paper Table 1,700,paper Table 1,
+thick_tomato,2.0,test value,900,test value,
+bad,-1.0,test value,700,test value,deliberately bad
+"""
+
+TINY = {"map_positions": 3, "map_orientations": 3, "n_sides": 8}
+
+
+@pytest.fixture(scope="module")
+def table(tmp_path_factory):
+    path = tmp_path_factory.mktemp("table") / "crops.csv"
+    path.write_text(TABLE)
+    return path
+
+
+@pytest.fixture(scope="module")
+def code():
+    # Pinned for the module: other people edit the package while these tests run.
+    return batch.code_fingerprint()
+
+
+@pytest.fixture(scope="module")
+def local_run(table, code, tmp_path_factory):
+    out = tmp_path_factory.mktemp("local")
+    jobs = batch.crop_jobs(table, overrides=TINY)
+    results = batch.run_batch(jobs, out, backend="local", workers=2, code=code, progress=False)
+    return out, jobs, results
+
+
+def test_batch_completes_with_two_reports_and_one_clear_failure(local_run):
+    out, _, results = local_run
+    rows = batch.read_index(out)
+    assert [r["crop"] for r in rows] == ["tomato", "thick_tomato", "bad"]
+    assert [r["status"] for r in rows] == ["ok", "ok", "failed"]
+    bad = rows[2]
+    assert bad["error"] == "CropParameterError: crops.csv line 5 (bad): stem_radius_mm must be positive, got -1.0"
+    for row in rows[:2]:
+        assert row["error"] == ""
+        assert (out / row["report"]).is_file()
+    html = (out / "index.html").read_text()
+    assert 'href="thick_tomato/thick_tomato.html"' in html
+    assert "stem_radius_mm must be positive" in html
+    assert {r.name: r.skipped for r in results} == {"tomato": False, "thick_tomato": False, "bad": False}
+
+
+def test_papermill_injects_parameters_and_the_report_holds_them(local_run):
+    out, _, _ = local_run
+    summary = json.loads((out / "thick_tomato" / "summary.json").read_text())
+    assert summary["status"] == "ok"
+    assert summary["parameters"]["stem_radius_mm"] == 2.0
+    assert summary["parameters"]["youngs_modulus_MPa"] == 900.0
+    assert summary["parameters"]["map_positions"] == 3
+    res = summary["results"]
+    # The report computed eq. (9) with the injected radius: a brittle circle in pure
+    # bending fails at M_b = S_u pi c^3 / 4 (modified Mohr), here inside Δ.
+    c = summary["parameters"]["stem_radius_mm"] * 1e-3
+    assert res["failure_mode"] == "bending"
+    assert res["eq9_M_b_Nm"] == pytest.approx(30e6 * math.pi * c**3 / 4, rel=1e-9)
+    assert res["Q"] > 0 and res["strategy"] in ("bend", "twist", "bend+twist")
+    assert res["squeeze_N"] > 0
+    thin = json.loads((out / "tomato" / "summary.json").read_text())["results"]
+    assert thin["eq9_M_b_Nm"] == pytest.approx(res["eq9_M_b_Nm"] * (1.5 / 2.0) ** 3, rel=1e-9)
+    nb = nbformat.read(out / "thick_tomato" / "thick_tomato.ipynb", as_version=4)
+    injected = [c for c in nb.cells if "injected-parameters" in c.metadata.get("tags", [])]
+    assert len(injected) == 1 and "stem_radius_mm = 2.0" in injected[0].source
+    report = (out / "thick_tomato" / "thick_tomato.html").read_text()
+    assert "Harvest report: thick_tomato" in report
+    assert "validate_parameters(" not in report  # code cells are hidden
+    assert "template-note" not in report and "Crop report template" not in report
+
+
+def test_bad_parameters_stop_the_report_at_the_top_in_words(local_run):
+    out, _, _ = local_run
+    summary = json.loads((out / "bad" / "summary.json").read_text())
+    assert summary["status"] == "failed" and summary["stage"] == "parameters"
+    report = (out / "bad" / "bad.html").read_text()
+    message = "stem_radius_mm must be positive, got -1.0"
+    assert message in report
+    assert "Harvest report" not in report  # nothing after the failed validation ran
+
+
+def test_rerun_with_nothing_changed_does_no_work(local_run, code):
+    out, jobs, _ = local_run
+    before = {p: p.stat().st_mtime_ns for p in out.rglob("*") if p.is_file() and p.parent != out}
+    index_before = batch.read_index(out)
+    results = batch.run_batch(jobs, out, backend="local", workers=2, code=code, progress=False)
+    assert all(r.skipped for r in results)
+    after = {p: p.stat().st_mtime_ns for p in out.rglob("*") if p.is_file() and p.parent != out}
+    assert after == before
+    assert batch.read_index(out) == index_before
+
+
+def test_a_changed_row_or_code_reruns_only_what_changed(local_run, code, table, tmp_path):
+    out, jobs, _ = local_run
+    changed = [j if j.name != "tomato" else batch.ReportJob(j.name, {**j.parameters, "bruise_limit_N": 12.0}, j.origin) for j in jobs]
+    results = batch.run_batch(changed, out, backend="serial", code=code, progress=False)
+    assert {r.name: r.skipped for r in results} == {"tomato": False, "thick_tomato": True, "bad": True}
+    summary = json.loads((out / "tomato" / "summary.json").read_text())
+    assert summary["parameters"]["bruise_limit_N"] == 12.0
+    # A code change changes every fingerprint (without running anything here).
+    assert all(
+        batch.job_fingerprint(j, batch.REPORT_TEMPLATE, code) != batch.job_fingerprint(j, batch.REPORT_TEMPLATE, code + "x")
+        for j in jobs
+    )
+
+
+def test_dask_and_local_give_the_same_index(local_run, table, code, tmp_path):
+    from distributed import LocalCluster
+
+    out, _, _ = local_run
+    jobs = batch.crop_jobs(table, overrides=TINY)
+    (out / "tomato").rename(tmp_path / "moved")  # undo the bruise-limit change of the test above
+    batch.run_batch(jobs, out, backend="serial", code=code, progress=False)
+    dask_out = tmp_path / "dask"
+    # An existing cluster given by its address, as `--scheduler tcp://host:port` does.
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=False, dashboard_address=None) as cluster:
+        results = batch.run_batch(jobs, dask_out, backend="dask", scheduler=cluster.scheduler_address, code=code, progress=False)
+    assert not any(r.skipped for r in results)
+    assert batch.read_index(dask_out) == batch.read_index(out)
+    assert (dask_out / "index.csv").read_text() == (out / "index.csv").read_text()
+
+
+def test_cli_batch_on_its_own_local_cluster(local_run, table, capsys):
+    out, _, _ = local_run
+    argv = ["batch", str(table), "--out", str(out), "--threads", "--workers", "1"]
+    for k, v in TINY.items():
+        argv += ["--set", f"{k}={v}"]
+    assert main(argv) == 1  # the bad row fails, so the command says so
+    printed = capsys.readouterr().out
+    assert "via dask (1 local worker(s))" in printed and "1 failed (bad)" in printed
+    assert [r["status"] for r in batch.read_index(out)] == ["ok", "ok", "failed"]
+
+
+# -- machinery without kernels -------------------------------------------------------
+
+
+def test_fingerprint_ignores_bookkeeping_and_sees_parameters_logs_and_code(tmp_path):
+    job = batch.ReportJob("a", {"stem_radius_mm": 1.0})
+    fp = batch.job_fingerprint(job, batch.REPORT_TEMPLATE, "c")
+    moved = batch.ReportJob("a", {"stem_radius_mm": 1.0, "summary_path": "/elsewhere", "origin": "x"})
+    assert batch.job_fingerprint(moved, batch.REPORT_TEMPLATE, "c") == fp
+    assert batch.job_fingerprint(batch.ReportJob("a", {"stem_radius_mm": 1.1}), batch.REPORT_TEMPLATE, "c") != fp
+    log = tmp_path / "rig.csv"
+    log.write_text("1")
+    with_log = batch.ReportJob("a", {"friction_log": str(log)})
+    fp_log = batch.job_fingerprint(with_log, batch.REPORT_TEMPLATE, "c")
+    log.write_text("2")
+    assert batch.job_fingerprint(with_log, batch.REPORT_TEMPLATE, "c") != fp_log
+    pkg = tmp_path / "pkg"
+    pkg.mkdir()
+    (pkg / "m.py").write_text("x = 1\n")
+    first = batch.code_fingerprint([pkg], extra=[])
+    assert batch.code_fingerprint([pkg], extra=[]) == first
+    (pkg / "m.py").write_text("x = 2\n")
+    assert batch.code_fingerprint([pkg], extra=[]) != first
+
+
+def test_sweep_jobs_cover_the_grid_with_labels():
+    base = batch.ReportJob("tomato", {"friction_scale": 1.0, "max_twist_deg": 40.0}, origin="t")
+    grid = batch.parse_grid(["friction_scale=0.8,1.0,1.2", "max_twist_deg=20,40"])
+    assert grid == {"friction_scale": [0.8, 1.0, 1.2], "max_twist_deg": [20, 40]}
+    jobs = batch.sweep_jobs(base, grid)
+    assert len(jobs) == 6
+    assert {(j.parameters["friction_scale"], j.parameters["max_twist_deg"]) for j in jobs} == {
+        (f, t) for f in (0.8, 1.0, 1.2) for t in (20, 40)
+    }
+    assert len({j.slug for j in jobs}) == 6
+    assert all(j.label == {"friction_scale": j.parameters["friction_scale"], "max_twist_deg": j.parameters["max_twist_deg"]} for j in jobs)
+    with pytest.raises(ValueError, match="unknown parameter"):
+        batch.sweep_jobs(base, {"friction": [1]})
+
+
+def _result(name, q, strategy, label, status="ok"):
+    summary = {"status": status, "results": {"Q": q, "strategy": strategy, "task_feasible": True}}
+    return batch.JobResult(name, status, None if status == "ok" else "E: boom <b>", summary, None, "f", False, 0.0, label)
+
+
+def test_index_and_sweep_plot_from_results(tmp_path):
+    grid = {"friction_scale": [0.8, 1.2], "max_twist_deg": [20, 40]}
+    results = [
+        _result("t__a", 0.5, "bend", {"friction_scale": 0.8, "max_twist_deg": 20}),
+        _result("t__b", 1.5, "twist", {"friction_scale": 1.2, "max_twist_deg": 20}),
+        _result("t__c", math.nan, "twist", {"friction_scale": 0.8, "max_twist_deg": 40}),
+        _result("t__d", None, None, {"friction_scale": 1.2, "max_twist_deg": 40}, status="failed"),
+    ]
+    batch.write_index(results, tmp_path)
+    rows = batch.read_index(tmp_path)
+    assert [r["friction_scale"] for r in rows] == ["0.8", "1.2", "0.8", "1.2"]
+    assert rows[3]["status"] == "failed" and rows[3]["error"] == "E: boom <b>"
+    assert "E: boom &lt;b&gt;" in (tmp_path / "index.html").read_text()
+    png = batch.plot_sweep(results, grid, tmp_path / "sweep.png")
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_cli_rejects_a_broken_table(tmp_path, capsys):
+    path = tmp_path / "crops.csv"
+    path.write_text("crop_name,stem_radius_mm\na,1\n")
+    assert main(["batch", str(path), "--out", str(tmp_path / "o"), "--backend", "serial"]) == 2
+    assert "no source column" in capsys.readouterr().err

@@ -1,0 +1,135 @@
+"""Crop parameters and the crop table: validation names the field (and the row), units convert to SI."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+from fracgrasp import crops
+from fracgrasp.crops import CropParameterError, CropTableError, validate_parameters
+
+
+def test_defaults_are_the_papers_tomato_in_si():
+    p = validate_parameters({})
+    assert p.crop_name == "tomato"
+    assert p.stem_radius == pytest.approx(1.5e-3)
+    assert p.fruit_radius == pytest.approx(35e-3)
+    assert p.fruit_length == pytest.approx(2 * 35e-3)  # sphere when not given
+    assert p.youngs_modulus == pytest.approx(7.0e8)
+    assert p.ultimate_strength == pytest.approx(30e6)
+    assert p.max_bend_angle == pytest.approx(math.radians(20))
+    assert p.max_twist == pytest.approx(math.radians(40))
+    assert p.friction_coefficients == (0.1749, 0.0272, 0.3322)
+    assert p.motion_limits() == {"max_twist": p.max_twist, "max_bend_angle": p.max_bend_angle}
+
+
+@pytest.mark.parametrize(
+    ("override", "field", "words"),
+    [
+        ({"stem_radius_mm": -1.0}, "stem_radius_mm", "must be positive"),
+        ({"stem_radius_mm": "thick"}, "stem_radius_mm", "must be a number"),
+        ({"stem_radius_mm": float("nan")}, "stem_radius_mm", "finite"),
+        ({"behaviour": "ductile"}, "yield_strength_MPa", "ductile stem needs"),
+        ({"ultimate_strength_MPa": None}, "ultimate_strength_MPa", "brittle stem needs"),
+        ({"behaviour": "rubbery"}, "behaviour", "'ductile' or 'brittle'"),
+        ({"stem_profile": "rectangle", "stem_width_mm": 2.0}, "stem_height_mm", "required"),
+        ({"stem_profile": "polygon", "stem_points_mm": "0 0; 1 0"}, "stem_points_mm", "at least 3"),
+        ({"poisson_ratio": None}, "shear_modulus_MPa", "poisson_ratio"),
+        ({"poisson_ratio": 0.7}, "poisson_ratio", "(-1, 0.5)"),
+        ({"friction_mxy": 0.5}, "friction_mxy", "positive definite"),
+        ({"friction_log": "no_such_log.csv"}, "friction_log", "no such file"),
+        ({"gripper": "robotiq"}, "gripper", "'crs' or 'panda'"),
+        ({"n_sides": 2}, "n_sides", ">= 3"),
+        ({"n_sides": 7.5}, "n_sides", "whole number"),
+        ({"max_twist_deg": 0.0}, "max_twist_deg", "must be positive"),
+        ({"stem_radus_mm": 1.0}, "stem_radus_mm", "unknown parameter"),
+    ],
+)
+def test_bad_parameters_name_the_field_and_value(override, field, words):
+    with pytest.raises(CropParameterError) as info:
+        validate_parameters(override, origin="crops.csv line 9 (test)")
+    err = info.value
+    assert err.field == field
+    assert words in str(err)
+    assert str(err).startswith("crops.csv line 9 (test): ")
+
+
+def test_shear_modulus_wins_over_poisson_and_sections_convert():
+    p = validate_parameters({"shear_modulus_MPa": 250.0, "stem_profile": "rectangle", "stem_width_mm": 2.0, "stem_height_mm": 3.0})
+    assert p.shear_modulus == pytest.approx(250e6)
+    assert (p.stem_width, p.stem_height) == pytest.approx((2e-3, 3e-3))
+    p = validate_parameters({"stem_profile": "polygon", "stem_points_mm": "0 0; 2 0; 2 1; 0 1"})
+    flat = [v for pt in p.stem_points for v in pt]
+    assert flat == pytest.approx([0, 0, 2e-3, 0, 2e-3, 1e-3, 0, 1e-3])
+
+
+def test_deflection_reading_replaces_the_bend_angle():
+    p = validate_parameters({"max_deflection_mm": 2.0, "max_bend_deg": None})
+    assert p.motion_limits() == {"max_twist": p.max_twist, "max_deflection": pytest.approx(2e-3)}
+
+
+@given(st.floats(0.01, 50.0), st.floats(1.0, 179.0), st.floats(1.0, 720.0), st.floats(1.0, 1e5))
+def test_unit_conversion_is_exact_scaling(radius_mm, bend_deg, twist_deg, e_mpa):
+    p = validate_parameters(
+        {"stem_radius_mm": radius_mm, "max_bend_deg": bend_deg, "max_twist_deg": twist_deg, "youngs_modulus_MPa": e_mpa}
+    )
+    assert p.stem_radius == pytest.approx(radius_mm * 1e-3, rel=1e-15)
+    assert p.max_bend_angle == pytest.approx(bend_deg * math.pi / 180, rel=1e-15)
+    assert p.max_twist == pytest.approx(twist_deg * math.pi / 180, rel=1e-15)
+    assert p.youngs_modulus == pytest.approx(e_mpa * 1e6, rel=1e-15)
+
+
+def test_shipped_table_validates_and_every_value_has_a_source():
+    records = crops.read_crop_table()
+    names = [r.name for r in records]
+    assert {"tomato", "sweet_pepper", "apple", "cherry", "strawberry", "kiwifruit", "cucumber"} <= set(names)
+    for rec in records:
+        rec.validate()
+        given_values = {k for k, v in rec.values.items() if v is not None and k != "crop_name"}
+        assert given_values == set(rec.sources), rec.name
+    tomato = next(r for r in records if r.name == "tomato")
+    # The paper's values are marked as the paper's, and not as estimates.
+    for key in ("stem_radius_mm", "fruit_radius_mm", "youngs_modulus_MPa", "ultimate_strength_MPa", "friction_mxx"):
+        assert tomato.sources[key].startswith("paper"), key
+        assert key not in tomato.estimates
+    assert "stem_length_mm" in tomato.estimates
+
+
+def test_apple_strength_is_the_torque_back_computation():
+    # crops_sources.md: S_u = 2 T / (pi c^3) for T = 0.05 N m at c = 1.25 mm.
+    apple = crops.load_crops()["apple"]
+    assert apple.ultimate_strength == pytest.approx(2 * 0.05 / (math.pi * apple.stem_radius**3), rel=5e-3)
+
+
+def _write(tmp_path, text):
+    path = tmp_path / "crops.csv"
+    path.write_text(text)
+    return path
+
+
+def test_table_errors_name_the_line_and_column(tmp_path):
+    path = _write(tmp_path, "# c\ncrop_name,stem_radius_mm,stem_radius_mm_src\na,1.0,x\nb,2.0,\n")
+    with pytest.raises(CropTableError, match=r"crops.csv line 4 \(b\): stem_radius_mm = '2.0' has no source"):
+        crops.read_crop_table(path)
+    path = _write(tmp_path, "crop_name,stem_radius_mm\na,1.0\n")
+    with pytest.raises(CropTableError, match="no source column 'stem_radius_mm_src'"):
+        crops.read_crop_table(path)
+    path = _write(tmp_path, "crop_name,stem_radius_mmm,stem_radius_mmm_src\na,1.0,x\n")
+    with pytest.raises(CropTableError, match="unknown column 'stem_radius_mmm'"):
+        crops.read_crop_table(path)
+    path = _write(tmp_path, "crop_name\na\na\n")
+    with pytest.raises(CropTableError, match="line 3: crop_name 'a' repeats line 2"):
+        crops.read_crop_table(path)
+
+
+def test_bad_value_in_a_row_is_reported_with_row_and_field(tmp_path):
+    path = _write(tmp_path, "crop_name,stem_radius_mm,stem_radius_mm_src\ngood,1.0,x\n\nbad,-2,x\n")
+    good, bad = crops.read_crop_table(path)  # the table reads; only the row is bad
+    assert good.validate().stem_radius == pytest.approx(1e-3)
+    with pytest.raises(CropParameterError) as info:
+        crops.load_crops(path)
+    assert str(info.value) == "crops.csv line 4 (bad): stem_radius_mm must be positive, got -2.0"
+    assert info.value.field == "stem_radius_mm"

@@ -1,0 +1,140 @@
+"""The crop pipeline behind the report: eq. (9) task and relaxation, strategies, squeeze, friction from a log."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from fracgrasp import crops, harvest
+from fracgrasp.friction import AnisotropicFriction
+from fracgrasp.riglogs import write_rig_log
+
+TINY = {"map_positions": 4, "map_orientations": 4, "n_sides": 8}
+
+
+def plan_of(**overrides):
+    return harvest.plan_harvest(crops.validate_parameters({**TINY, **overrides}), arm=False)
+
+
+def test_tomato_task_is_the_closed_form_and_twist_is_excluded_by_theta():
+    p = crops.validate_parameters(TINY)
+    t = harvest.failure_task(p)
+    c = p.stem_radius
+    assert t.failure.pure_bending_moment == pytest.approx(30e6 * math.pi * c**3 / 4, rel=1e-12)
+    assert t.failure.pure_torsion_moment == pytest.approx(30e6 * math.pi * c**3 / 2, rel=1e-12)
+    # Θ = 40° over l = 10 mm allows M_t <= Θ R P / l, below the pure-torsion failure moment.
+    R = p.youngs_modulus / (2 * (1 + p.poisson_ratio))
+    assert t.failure.M_t_max == pytest.approx(p.max_twist * R * (math.pi * c**4 / 2) / p.stem_length, rel=1e-9)
+    tasks = harvest.strategy_tasks(t)
+    assert set(tasks) == {"bend"}
+    assert "twist" in harvest.excluded_strategies(t)
+    # With Θ large enough twisting becomes an option again.
+    t2 = harvest.failure_task(crops.validate_parameters({**TINY, "max_twist_deg": 60.0}))
+    assert set(harvest.strategy_tasks(t2)) == {"bend", "twist"}
+
+
+def test_infeasible_task_is_relaxed_to_exactly_the_required_limit():
+    p = crops.validate_parameters({**TINY, "max_bend_deg": 2.0, "max_twist_deg": 4.0})
+    t = harvest.failure_task(p)
+    assert not t.feasible and t.task.feasible
+    assert "needs" in t.relaxation
+    # The relaxed optimum sits on the failure boundary at the raised limit.
+    w = t.failure
+    relaxed_limits = {w.required_max_bend_angle, w.required_max_twist}
+    raised = t.task.bend_angle if t.task.bend_angle is not None and t.task.bend_angle > p.max_bend_angle * 1.01 else t.task.twist
+    assert min(abs(raised - r) for r in relaxed_limits) <= 1e-6 * raised
+    plan = harvest.plan_harvest(p, arm=False)
+    assert any(s.startswith("infeasible task") for s in plan.warnings)
+    assert plan.results()["task_feasible"] is False
+
+
+def test_squeeze_lp_agrees_with_the_ratio_scaling():
+    # Two independent routes to the least largest normal force: the least-squeeze LP at the
+    # recommended grasp, and f_max / ratio from the maximal-wrench LP (eq. 15 is linear in f_max).
+    plan = plan_of()
+    rec, sq = plan.recommendation, plan.squeeze
+    assert sq.status == "ok"
+    assert sq.max_normal_force == pytest.approx(rec.normal_force_needed, rel=1e-5)
+    assert rec.normal_force_needed == pytest.approx(harvest.finger_force_limit(plan.params) / rec.ratio, rel=1e-9)
+
+
+def test_bruise_limit_scales_q_but_not_the_squeeze():
+    a, b = plan_of(bruise_limit_N=10.0), plan_of(bruise_limit_N=20.0)
+    assert b.recommendation.ratio == pytest.approx(2 * a.recommendation.ratio, rel=1e-6)
+    assert b.squeeze.max_normal_force == pytest.approx(a.squeeze.max_normal_force, rel=1e-5)
+
+
+def test_more_friction_never_lowers_q():
+    qs = [plan_of(friction_scale=s).recommendation.ratio for s in (0.8, 1.0, 1.2)]
+    assert qs[0] <= qs[1] * (1 + 1e-9) <= qs[2] * (1 + 1e-9)
+
+
+def test_a_grasp_that_cannot_deliver_is_warned_about():
+    plan = plan_of(bruise_limit_N=0.05)
+    assert plan.recommendation.ratio < 1
+    assert any("cannot deliver the failure wrench" in w for w in plan.warnings)
+    assert plan.results()["squeeze_ok"] is False
+
+
+def test_panda_force_limit_caps_the_finger_force():
+    p = crops.validate_parameters({**TINY, "gripper": "panda", "bruise_limit_N": 500.0})
+    assert harvest.finger_force_limit(p) == 70.0
+    p = crops.validate_parameters({**TINY, "gripper": "crs", "bruise_limit_N": 500.0})
+    assert harvest.finger_force_limit(p) == 500.0  # the paper gives the CRS gripper no limit
+
+
+def _synthetic_log(path, friction, directions=(30.0, 90.0, 120.0), setpoints=(1.0, 2.0, 3.0), rate=100.0):
+    """A noise-free rig log of the documented format: F/T frame = contact frame, no bias."""
+    rows, t = [], 0.0
+    for _ in range(20):
+        rows.append((t, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, "free"))
+        t += 1 / rate
+    for d in directions:
+        for fn in setpoints:
+            mu = float(friction.mu(math.radians(d)))
+            for _ in range(10):  # each slide segment starts from a settled press
+                rows.append((t, d, fn, fn, fn, 0.0, 0.0, -fn, "press"))
+                t += 1 / rate
+            for _ in range(60):
+                ft = -mu * fn * np.array([math.cos(math.radians(d)), math.sin(math.radians(d))])
+                rows.append((t, d, fn, fn, fn, ft[0], ft[1], -fn, "slide"))
+                t += 1 / rate
+    df = pd.DataFrame(rows, columns=["time_s", "direction_deg", "normal_setpoint_N", "normal_raw_N",
+                                     "normal_filtered_N", "ft_fx_N", "ft_fy_N", "ft_fz_N", "phase"])
+    for col in ("ft_tx_Nm", "ft_ty_Nm", "ft_tz_Nm"):
+        df[col] = 0.0
+    return write_rig_log(path, df, {"simulated": "yes", "material": "test"}, float_format="%.10g")
+
+
+def test_friction_from_a_rig_log_recovers_the_model(tmp_path):
+    truth = AnisotropicFriction(0.1749, 0.0272, 0.3322)
+    log = _synthetic_log(tmp_path / "rig_tomato_simulated.csv", truth)
+    p = crops.validate_parameters({**TINY, "friction_log": str(log), "friction_scale": 1.2})
+    fe = harvest.friction_estimate(p)
+    assert fe.source == "log"
+    assert [fe.model.mxx, fe.model.mxy, fe.model.myy] == pytest.approx([1.2 * 0.1749, 1.2 * 0.0272, 1.2 * 0.3322], abs=1e-6)
+    iv = fe.intervals()
+    assert all(lo - 1e-9 <= getattr(fe.model, k) <= hi + 1e-9 for k, (lo, hi) in iv.items())
+
+
+def test_a_log_that_fails_validation_stops_at_the_parameters(tmp_path):
+    bad = tmp_path / "bad.csv"
+    bad.write_text("# simulated: yes\ntime_s,direction_deg\n0,30\n")
+    with pytest.raises(crops.CropParameterError) as info:
+        crops.validate_parameters({"friction_log": str(bad)}, origin="crops.csv line 3 (x)")
+    assert info.value.field == "friction_log"
+    assert "fails validation" in str(info.value) and "missing required column" in str(info.value)
+    only_two = _synthetic_log(tmp_path / "two.csv", AnisotropicFriction(0.2, 0.0, 0.3), directions=(30.0, 210.0))
+    with pytest.raises(crops.CropParameterError, match="friction_log .* fails validation"):
+        crops.validate_parameters({"friction_log": str(only_two)})
+
+
+def test_results_are_json_ready_and_name_the_grasp():
+    res = plan_of().results()
+    assert res["strategy"] == "bend" and res["Q"] > 1
+    assert res["grasp"]["part"] in ("stem", "body")
+    assert res["unavailable"] == {"arm": "skipped (arm=False)"}
+    assert np.isfinite([res["M_b_Nm"], res["M_t_Nm"], res["squeeze_N"]]).all()

@@ -1,0 +1,248 @@
+"""Identification of eq. (10) (Table 2) and its validation (Fig. 8 d-f)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from scipy import optimize, stats
+
+from fracgrasp.friction import AnisotropicFriction, load_friction_table
+from fracgrasp.identification import (
+    PD_FLOOR,
+    distinct_directions,
+    fit_friction,
+    validate_friction,
+)
+
+TRUTH = load_friction_table()
+
+
+@st.composite
+def pd_models(draw):
+    mu_min = draw(st.floats(0.05, 1.0))
+    ratio = draw(st.floats(1.0, 3.0))
+    return AnisotropicFriction.from_principal(mu_min * ratio, mu_min, draw(st.floats(-4, 4)))
+
+
+def _design(rng, directions_deg, per_direction=8, fn_range=(0.5, 3.0)):
+    theta = np.radians(np.repeat(directions_deg, per_direction))
+    fn = rng.uniform(*fn_range, theta.size)
+    return theta, fn
+
+
+def _binomial_band(n, p, z=4.0):
+    mean, sd = n * p, math.sqrt(n * p * (1 - p))
+    return mean - z * sd, mean + z * sd
+
+
+@given(pd_models(), st.lists(st.floats(0, 2 * np.pi), min_size=3, max_size=8), st.integers(0, 2**31))
+@settings(max_examples=50, deadline=None)
+def test_noise_free_samples_recover_M(model, directions, seed):
+    theta = np.asarray(directions)
+    if distinct_directions(theta).size < 3 or np.ptp(np.mod(theta, np.pi)) < 0.2:
+        theta = np.concatenate([theta, [0.0, 1.0, 2.0]])
+    fn = np.random.default_rng(seed).uniform(0.5, 5.0, theta.size)
+    fit = fit_friction(theta, fn, fn * model.mu(theta))
+    np.testing.assert_allclose(fit.params, [model.mxx, model.mxy, model.myy], atol=1e-9)
+    assert not fit.constrained
+    np.testing.assert_allclose(fit.residuals, 0.0, atol=1e-9)
+
+
+@pytest.mark.parametrize("weighting", ["absolute", "relative"])
+def test_t_intervals_cover_at_the_stated_rate(weighting):
+    rng = np.random.default_rng(20261214)
+    truth = TRUTH["wood"]
+    reps, conf = 400, 0.9
+    hits = np.zeros(3)
+    for _ in range(reps):
+        theta, fn = _design(rng, [30, 60, 135], per_direction=4)
+        clean = fn * truth.mu(theta)
+        noise = rng.normal(0, 0.02, theta.size) * (fn if weighting == "relative" else 1.0)
+        fit = fit_friction(theta, fn, clean + noise, weighting=weighting, confidence=conf)
+        truth_p = np.array([truth.mxx, truth.mxy, truth.myy])
+        hits += (fit.intervals[:, 0] <= truth_p) & (truth_p <= fit.intervals[:, 1])
+    lo, hi = _binomial_band(reps, conf)
+    assert np.all((hits >= lo) & (hits <= hi)), hits
+
+
+def test_prediction_intervals_cover_new_measurements():
+    rng = np.random.default_rng(7)
+    truth = TRUTH["tomato"]
+    reps, conf, inside = 300, 0.9, 0
+    for _ in range(reps):
+        theta, fn = _design(rng, [30, 90, 120], per_direction=4)
+        ft = fn * truth.mu(theta) + rng.normal(0, 0.02, theta.size)
+        fit = fit_friction(theta, fn, ft, confidence=conf)
+        new_theta, new_fn = math.radians(60.0), 2 * rng.uniform(0.5, 3.0)
+        new_ft = new_fn * truth.mu(new_theta) + rng.normal(0, 0.02)
+        lo, hi = fit.prediction_interval(new_theta, new_fn)
+        inside += bool(lo[0] <= new_ft <= hi[0])
+    lo, hi = _binomial_band(reps, conf)
+    assert lo <= inside <= hi
+
+
+def test_bootstrap_intervals_agree_with_t_intervals_on_a_large_sample():
+    rng = np.random.default_rng(3)
+    theta, fn = _design(rng, [30, 90, 135], per_direction=60)
+    ft = fn * TRUTH["steel"].mu(theta) + rng.normal(0, 0.02, theta.size)
+    fit = fit_friction(theta, fn, ft, n_bootstrap=400, seed=11)
+    t_width = np.diff(fit.intervals, axis=1).ravel()
+    b_width = np.diff(fit.bootstrap_intervals, axis=1).ravel()
+    np.testing.assert_allclose(b_width / t_width, 1.0, atol=0.25)
+    again = fit_friction(theta, fn, ft, n_bootstrap=400, seed=11)
+    np.testing.assert_array_equal(again.bootstrap_intervals, fit.bootstrap_intervals)
+
+
+@given(st.floats(-7, 7), st.integers(0, 2**31))
+@settings(max_examples=30, deadline=None)
+def test_rotating_all_directions_gives_the_rotated_model(alpha, seed):
+    rng = np.random.default_rng(seed)
+    theta, fn = _design(rng, [30, 90, 120], per_direction=3)
+    ft = fn * TRUTH["tomato"].mu(theta) + rng.normal(0, 0.01, theta.size)
+    base = fit_friction(theta, fn, np.abs(ft))
+    turned = fit_friction(theta + alpha, fn, np.abs(ft))
+    expected = base.friction.rotated(-alpha)
+    np.testing.assert_allclose(turned.params, [expected.mxx, expected.mxy, expected.myy], atol=1e-9)
+    np.testing.assert_allclose(turned.residuals, base.residuals, atol=1e-9)
+
+
+def test_isotropic_data_gives_an_isotropic_fit():
+    rng = np.random.default_rng(5)
+    theta, fn = _design(rng, [0, 50, 100, 150], per_direction=10)
+    exact = fit_friction(theta, fn, 0.4 * fn)
+    assert exact.params[1] == pytest.approx(0.0, abs=1e-12)
+    assert exact.params[0] == pytest.approx(exact.params[2], abs=1e-12)
+    noisy = fit_friction(theta, fn, 0.4 * fn + rng.normal(0, 0.01, theta.size))
+    z_mxy = noisy.params[1] / noisy.std_errors[1]
+    diff = noisy.params[0] - noisy.params[2]
+    sd_diff = math.sqrt(noisy.covariance[0, 0] + noisy.covariance[2, 2] - 2 * noisy.covariance[0, 2])
+    assert abs(z_mxy) < 4 and abs(diff / sd_diff) < 4
+
+
+def test_too_few_directions_says_so():
+    fn = np.ones(6)
+    with pytest.raises(ValueError, match=r"at least 3 distinct sliding directions modulo 180 deg.*got 2: \[30.0, 90.0\]"):
+        fit_friction(np.radians([30, 90, 210, 270, 30, 90]), fn, 0.2 * fn)
+    with pytest.raises(ValueError, match="got 1"):
+        fit_friction(np.radians([10, 190, 370.1]), fn[:3], 0.2 * fn[:3])
+
+
+def test_bad_inputs_are_rejected():
+    theta = np.radians([0, 60, 120])
+    with pytest.raises(ValueError, match="same length"):
+        fit_friction(theta, [1, 1], [0.2, 0.2, 0.2])
+    with pytest.raises(ValueError, match="normal_forces must be positive"):
+        fit_friction(theta, [1, -1, 1], [0.2, 0.2, 0.2])
+    with pytest.raises(ValueError, match="tangential_forces must be finite"):
+        fit_friction(theta, [1, 1, 1], [0.2, np.nan, 0.2])
+    with pytest.raises(ValueError, match="weighting"):
+        fit_friction(theta, [1, 1, 1], [0.2, 0.2, 0.2], weighting="log")
+
+
+def test_distinct_directions_merge_modulo_pi_and_wrap():
+    got = distinct_directions(np.radians([179.9, 0.1, 360.0, 45, 225]))
+    np.testing.assert_allclose(np.sort(np.degrees(got) % 180 % 179.9), [0.0, 45.0], atol=0.2)
+    assert got.size == 2
+
+
+def _sse(params, x, y):
+    return float(np.sum((x @ params - y) ** 2))
+
+
+def test_pd_constrained_fit_when_the_free_one_is_not():
+    rng = np.random.default_rng(2)
+    # mu(0) = mu(90) = 0.1 and mu(45) = 0.3 give mxx = myy = 0.1, mxy = 0.2: det < 0.
+    theta = np.radians(np.repeat([0.0, 45.0, 90.0], 10))
+    fn = rng.uniform(1, 3, theta.size)
+    ft = fn * np.repeat([0.1, 0.3, 0.1], 10) + rng.normal(0, 0.01, theta.size)
+    fit = fit_friction(theta, fn, np.abs(ft))
+    free = AnisotropicFriction(*fit.free_params)
+    assert not free.is_positive_definite
+    assert fit.constrained
+    assert fit.friction.min_eigenvalue >= PD_FLOOR * (1 - 1e-6)
+    # Cross-check the SDP with an independent parametrisation M = L L^T + floor I.
+    c, s = np.cos(theta), np.sin(theta)
+    x = fn[:, None] * np.column_stack([c * c, 2 * c * s, s * s])
+
+    def from_chol(p):
+        m = np.array([[p[0], 0], [p[1], p[2]]])
+        m = m @ m.T + PD_FLOOR * np.eye(2)
+        return np.array([m[0, 0], m[0, 1], m[1, 1]])
+
+    best = min(
+        (optimize.minimize(lambda p: _sse(from_chol(p), x, np.abs(ft)), p0, method="Nelder-Mead",
+                           options={"xatol": 1e-10, "fatol": 1e-14, "maxiter": 20000}) for p0 in
+         ([0.4, 0.0, 0.1], [0.4, 0.2, 0.01], [0.4, -0.2, 0.01])),
+        key=lambda r: r.fun,
+    )
+    assert _sse(fit.params, x, np.abs(ft)) <= best.fun * (1 + 1e-6)
+    assert _sse(fit.params, x, np.abs(ft)) >= _sse(fit.free_params, x, np.abs(ft))
+
+
+def test_unconstrained_fit_refuses_negative_coefficients():
+    theta = np.radians([0.0, 60.0, 120.0])
+    fn = np.ones(3)
+    # mu(0) = 0.3 and mu(60) = mu(120) = 0.01 force myy = (4 * 0.01 - 0.3) / 3 < 0.
+    ft = np.array([0.3, 0.01, 0.01])
+    with pytest.raises(ValueError, match="negative friction coefficient"):
+        fit_friction(theta, fn, ft, positive_definite=False)
+    assert fit_friction(theta, fn, ft).constrained
+
+
+def test_huber_resists_chattering_outliers():
+    rng = np.random.default_rng(9)
+    truth = TRUTH["tomato"]
+    err_ols, err_hub = [], []
+    for _ in range(30):
+        theta, fn = _design(rng, [30, 90, 120], per_direction=20)
+        ft = fn * truth.mu(theta) + rng.normal(0, 0.01, theta.size)
+        spikes = rng.random(theta.size) < 0.1
+        ft[spikes] += rng.uniform(0.2, 0.6, spikes.sum())  # chattering spikes
+        p = np.array([truth.mxx, truth.mxy, truth.myy])
+        err_ols.append(np.linalg.norm(fit_friction(theta, fn, ft).params - p))
+        hub = fit_friction(theta, fn, ft, robust=True)
+        err_hub.append(np.linalg.norm(hub.params - p))
+        assert hub.method == "huber" and hub.robust_weights[spikes].mean() < hub.robust_weights[~spikes].mean()
+    assert np.median(err_hub) < 0.3 * np.median(err_ols)
+
+
+def test_huber_matches_ols_without_outliers():
+    rng = np.random.default_rng(10)
+    theta, fn = _design(rng, [30, 90, 135], per_direction=30)
+    ft = fn * TRUTH["steel"].mu(theta) + rng.normal(0, 0.01, theta.size)
+    ols, hub = fit_friction(theta, fn, ft), fit_friction(theta, fn, ft, robust=True)
+    assert np.all(np.abs(ols.params - hub.params) < 2 * ols.std_errors)
+
+
+def test_validation_at_a_new_direction_and_doubled_force():
+    rng = np.random.default_rng(4)
+    truth = TRUTH["steel"]
+    theta, fn = _design(rng, [30, 90, 135], per_direction=5, fn_range=(1.0, 3.0))
+    fit = fit_friction(theta, fn, fn * truth.mu(theta))
+    v_theta = np.radians([60, 60, 90])
+    v_fn = 2 * np.array([1.0, 2.0, 3.0])
+    v = validate_friction(fit, v_theta, v_fn, v_fn * truth.mu(v_theta))
+    assert v.rmse == pytest.approx(0.0, abs=1e-9)
+    np.testing.assert_array_equal(v.unseen, [True, True, False])
+    assert v.normal_force_ratio == pytest.approx(v_fn.mean() / fn.mean())
+    biased = validate_friction(truth, v_theta, v_fn, 1.1 * v_fn * truth.mu(v_theta))
+    np.testing.assert_allclose(biased.relative_error, 1 / 1.1 - 1, rtol=1e-12)
+    assert biased.mean_relative_error == pytest.approx(1 - 1 / 1.1)
+    with pytest.raises(TypeError, match="FrictionFit or an AnisotropicFriction"):
+        validate_friction(0.3, v_theta, v_fn, v_fn)
+
+
+def test_r_squared_and_sigma_are_consistent():
+    rng = np.random.default_rng(12)
+    theta, fn = _design(rng, [30, 60, 135], per_direction=50)
+    ft = fn * TRUTH["wood"].mu(theta) + rng.normal(0, 0.03, theta.size)
+    fit = fit_friction(theta, fn, ft)
+    assert fit.sigma == pytest.approx(0.03, rel=0.15)
+    r2 = 1 - np.sum(fit.residuals**2) / np.sum((ft - ft.mean()) ** 2)
+    assert fit.r_squared == pytest.approx(r2, rel=1e-12)
+    t = stats.t.ppf(0.975, fit.dof)
+    np.testing.assert_allclose(fit.intervals[:, 1] - fit.params, t * fit.std_errors, rtol=1e-12)

@@ -1,0 +1,272 @@
+"""Robot models: the generated URDF, kinematics, hand Jacobian, IK, statics, arm feasibility."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from fracgrasp import paper, robots
+
+
+@pytest.fixture(scope="module")
+def lwr():
+    return robots.load_lwr()
+
+
+@pytest.fixture(scope="module")
+def panda():
+    return robots.load_panda()
+
+
+def _random_q(robot, rng, opening=0.01):
+    m = robot.model
+    q = rng.uniform(m.lowerPositionLimit, m.upperPositionLimit)
+    return robots.gripper_opening_configuration(robot, q, opening)
+
+
+# --- URDF and limits ---------------------------------------------------------
+
+
+def test_committed_urdf_equals_generated():
+    assert robots.lwr_urdf_path().read_text() == robots.lwr_urdf(), (
+        "data/robots URDF is stale: run fracgrasp.robots.write_lwr_urdf()"
+    )
+
+
+def test_urdf_loads_with_the_lwr_limits(lwr):
+    m = lwr.model
+    assert m.nq == 9 and m.nv == 9
+    for i, j in enumerate(lwr.arm_joints):
+        jid = m.getJointId(j)
+        assert m.joints[jid].shortname().startswith("JointModelR") and m.joints[jid].nq == 1
+        iq = lwr.joint_q_index(j)
+        lim = math.radians(robots.LWR_POSITION_LIMITS_DEG[i])
+        assert m.upperPositionLimit[iq] == pytest.approx(lim, abs=1e-9)
+        assert m.lowerPositionLimit[iq] == pytest.approx(-lim, abs=1e-9)
+    assert [round(math.degrees(m.upperPositionLimit[lwr.joint_q_index(j)]), 6) for j in lwr.arm_joints] == [
+        170, 120, 170, 120, 170, 120, 170]
+    assert lwr.arm_effort_limits.tolist() == [176, 176, 100, 100, 100, 38, 38]
+    for j in lwr.finger_joints:
+        assert m.joints[m.getJointId(j)].shortname().startswith("JointModelP")
+
+
+def test_link_masses_sum_to_the_lwr_mass(lwr):
+    arm_links = {f"lwr_link{i}" for i in range(8)}
+    # link0 is welded to the universe; Pinocchio keeps its inertia on joint 0.
+    arm_mass = sum(m for n, m in zip(range(8), robots.LWR_LINK_MASSES_KG, strict=True))
+    assert arm_mass == pytest.approx(16.0)
+    assert len(arm_links) == 8
+    moving = sum(lwr.model.inertias[i].mass for i in range(1, lwr.model.njoints))
+    gripper = robots.ATI_MASS_KG + robots.CRS_BODY_MASS_KG + 2 * robots.CRS_FINGER_MASS_KG
+    assert moving == pytest.approx(sum(robots.LWR_LINK_MASSES_KG[1:]) + gripper)
+    for inertia in lwr.model.inertias[1:]:
+        assert np.all(np.linalg.eigvalsh(inertia.inertia) > 0)
+
+
+def test_zero_pose_flange_height(lwr):
+    expected = 0.3105 + 0.40 + 0.39 + 0.078
+    M = robots.frame_placement(lwr, pin.neutral(lwr.model), lwr.flange_frame)
+    assert M.translation == pytest.approx([0.0, 0.0, expected], abs=1e-12)
+    assert robots.flange_height(lwr) == pytest.approx(1.1785, abs=1e-12)
+
+
+@pytest.mark.parametrize("angle_deg", [-90.0, 35.0, 90.0])
+def test_shoulder_rotation_swings_the_flange_on_a_circle(lwr, angle_deg):
+    # Closed form: turning A2 (axis y through the shoulder) by theta moves the
+    # flange to shoulder + R_y(theta) (0, 0, 0.868).
+    q = pin.neutral(lwr.model)
+    th = math.radians(angle_deg)
+    q[lwr.joint_q_index("lwr_a2_joint")] = th
+    p = robots.frame_placement(lwr, q, lwr.flange_frame).translation
+    L = 0.40 + 0.39 + 0.078
+    assert p == pytest.approx([L * math.sin(th), 0.0, 0.3105 + L * math.cos(th)], abs=1e-12)
+
+
+# --- hand Jacobian and transmission -------------------------------------------
+
+
+def test_crs_layout_reproduces_printed_J_and_T(lwr):
+    q = robots.neutral_configuration(lwr, 0.01)
+    J = robots.hand_jacobian(lwr, q, reference="contact")
+    assert J.shape == (6, 2)
+    np.testing.assert_allclose(J, np.array(paper.CRS_JACOBIAN).T, atol=1e-9)
+    np.testing.assert_array_equal(lwr.transmission, np.array(paper.CRS_TRANSMISSION))
+
+
+def test_world_jacobian_with_T_closes_the_gripper(lwr):
+    # In world axes the actuator moves contact 1 (on +x) along +x and contact 2
+    # along -x: it opens/closes the hand and so actuates the squeeze A of §V.A.
+    q = robots.neutral_configuration(lwr, 0.01)
+    J = robots.hand_jacobian(lwr, q, reference="world")
+    JT = J @ lwr.transmission
+    np.testing.assert_allclose(JT.ravel(), [1, 0, 0, -1, 0, 0], atol=1e-9)
+    A = np.array(paper.CRS_INTERNAL_FORCE_PRINTED)
+    assert abs((JT.T @ A).item()) == pytest.approx(2 * 0.7071, rel=1e-4)
+    # The printed J read in those common axes would translate both fingers:
+    # the printed squeeze is then in N((J T)^T), i.e. not actuated.
+    J_printed = np.array(paper.CRS_JACOBIAN).T
+    assert (J_printed @ lwr.transmission).T @ A == pytest.approx(0.0, abs=1e-12)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2, 3])
+@pytest.mark.parametrize("reference", ["world", "contact"])
+def test_jacobian_matches_finite_differences(lwr, seed, reference):
+    rng = np.random.default_rng(seed)
+    q = _random_q(lwr, rng)
+    J = robots.hand_jacobian(lwr, q, reference=reference, joints="all")
+    h = 1e-6
+    data = lwr.model.createData()
+    pin.framesForwardKinematics(lwr.model, data, q)
+    rots = [data.oMf[lwr.model.getFrameId(f)].rotation.copy() for f in lwr.contact_frames]
+    J_fd = np.zeros_like(J)
+    for k in range(lwr.model.nv):
+        dq = np.zeros(lwr.model.nv)
+        dq[k] = h
+        dp = (robots.contact_positions(lwr, q + dq) - robots.contact_positions(lwr, q - dq)) / (2 * h)
+        for i, R in enumerate(rots):
+            J_fd[3 * i:3 * i + 3, k] = dp[i] if reference == "world" else R.T @ dp[i]
+    np.testing.assert_allclose(J, J_fd, atol=1e-7)
+
+
+def test_panda_loads_and_its_coupling_closes_the_hand(panda):
+    assert panda.finger_joints == ("panda_finger_joint1", "panda_finger_joint2")
+    q = robots.neutral_configuration(panda, 0.02, ready=True)
+    P = robots.contact_positions(panda, q)
+    assert np.linalg.norm(P[0] - P[1]) == pytest.approx(0.04, abs=1e-9)
+    JT = robots.hand_jacobian(panda, q, reference="world") @ panda.transmission
+    # Opening moves contact 1 away from contact 2 at twice the actuator rate.
+    u = (P[0] - P[1]) / np.linalg.norm(P[0] - P[1])
+    assert float(u @ (JT[0:3, 0] - JT[3:6, 0])) == pytest.approx(2.0, abs=1e-9)
+    # In contact frames (x = inward normal) opening moves both pads outward.
+    Jc = robots.hand_jacobian(panda, q, reference="contact") @ panda.transmission
+    assert Jc[[0, 3], 0] == pytest.approx([-1.0, -1.0], abs=1e-9)
+
+
+def test_grasp_frame_sits_between_the_pads(lwr, panda):
+    for robot, opening in ((lwr, 0.01), (panda, 0.02)):
+        q = robots.neutral_configuration(robot, opening, ready=True)
+        P = robots.contact_positions(robot, q)
+        M = robots.frame_placement(robot, q, robot.grasp_frame)
+        np.testing.assert_allclose(M.translation, P.mean(axis=0), atol=1e-9)
+        expected = robots.grasp_frame_from_contacts(P[0], P[1], M.rotation[:, 2])
+        np.testing.assert_allclose(M.rotation, expected.rotation, atol=1e-9)
+
+
+# --- inverse kinematics ---------------------------------------------------------
+
+
+@pytest.mark.parametrize("name", ["lwr", "panda"])
+def test_ik_reaches_random_reachable_poses(name, lwr, panda):
+    robot = lwr if name == "lwr" else panda
+    rng = np.random.default_rng(7)
+    q0 = robots.neutral_configuration(robot, 0.01, ready=True)
+    n, successes = 8, 0
+    for k in range(n):
+        q_true = _random_q(robot, rng)
+        target = robots.frame_placement(robot, q_true, robot.grasp_frame)
+        res = robots.solve_ik(robot, target, q0=q0, seed=k)
+        if res.success:
+            successes += 1
+            # Independent check of the returned configuration: FK, limits.
+            got = robots.frame_placement(robot, res.q, robot.grasp_frame)
+            assert np.linalg.norm(got.translation - target.translation) < robots.IK_POSITION_TOL_M
+            assert np.linalg.norm(pin.log3(got.rotation.T @ target.rotation)) < robots.IK_ROTATION_TOL_RAD
+            assert np.all(res.q >= robot.model.lowerPositionLimit - 1e-12)
+            assert np.all(res.q <= robot.model.upperPositionLimit + 1e-12)
+    assert successes >= n - 1, f"IK reached only {successes}/{n} reachable poses"
+
+
+def test_ik_reports_unreachable_pose_instead_of_a_wrong_one(lwr):
+    far = pin.SE3(np.eye(3), np.array([2.5, 0.0, 0.4]))
+    res = robots.solve_ik(lwr, far, seed=0, restarts=3)
+    assert not res.success
+    assert "unreachable" in res.reason
+    assert res.position_error > 1.0  # the best it found is far from the target, and says so
+
+
+# --- statics -----------------------------------------------------------------------
+
+
+def test_quasi_static_torques_agree_with_rnea_external_forces(lwr):
+    rng = np.random.default_rng(3)
+    q = _random_q(lwr, rng)
+    model, data = lwr.model, lwr.model.createData()
+    o_point = np.array([0.4, 0.1, 0.3])
+    w = np.array([3.0, -2.0, 5.0, 0.4, -0.2, 0.7])  # exerted by the gripper on the object
+    tau = robots.quasi_static_torques(lwr, q, w, o_point)
+    # Independent route: RNEA with the object's reaction -w applied to the joint
+    # that carries the grasp frame, expressed in that joint's frame.
+    fid = model.getFrameId(lwr.grasp_frame)
+    jid = model.frames[fid].parentJoint
+    pin.forwardKinematics(model, data, q)
+    oMj = data.oMi[jid]
+    w_j = robots.wrench_about_point(-w, o_point, oMj.translation)
+    f_local = pin.Force(oMj.rotation.T @ w_j[:3], oMj.rotation.T @ w_j[3:])
+    fext = [pin.Force.Zero() for _ in range(model.njoints)]
+    fext[jid] = f_local
+    tau_rnea = pin.rnea(model, data, q, np.zeros(model.nv), np.zeros(model.nv), fext)
+    np.testing.assert_allclose(tau, tau_rnea[lwr.arm_v_indices], atol=1e-9)
+
+
+def test_gravity_torque_of_the_horizontal_arm_matches_a_hand_sum(lwr):
+    q = pin.neutral(lwr.model)
+    q[lwr.joint_q_index("lwr_a2_joint")] = math.pi / 2
+    tau = robots.quasi_static_torques(lwr, q, np.zeros(6), np.zeros(3))
+    model, data = lwr.model, lwr.model.createData()
+    pin.forwardKinematics(model, data, q)
+    shoulder = data.oMi[model.getJointId("lwr_a2_joint")].translation
+    moment = 0.0
+    for jid in range(model.getJointId("lwr_a2_joint"), model.njoints):
+        c = data.oMi[jid].act(model.inertias[jid].lever)
+        moment += model.inertias[jid].mass * 9.81 * (c[0] - shoulder[0])
+    assert abs(tau[1]) == pytest.approx(moment, rel=1e-3)
+    assert abs(tau[1]) < robots.LWR_EFFORT_LIMITS_NM[1]
+
+
+# --- arm feasibility ------------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def bench():
+    """An object fixed 0.70 m in front of the LWR, beam axis vertical, grasped from the side."""
+    origin = pin.SE3(np.eye(3), np.array([0.70, 0.0, 0.30]))
+    grasp = robots.grasp_frame_from_contacts(np.array([0.0, 0.003, 0.005]), np.array([0.0, -0.003, 0.005]), np.array([1.0, 0.0, 0.0]))
+    return origin, grasp
+
+
+def test_feasible_candidate(lwr, bench):
+    origin, grasp = bench
+    w = np.array([0, 0, 0, 4.0, 0, 0])
+    res = robots.arm_feasibility(lwr, grasp, origin, w, motion_axis=[1, 0, 0], motion_angle=math.radians(10),
+                                 motion_limit=math.radians(60), opening=0.003, n_steps=3)
+    assert res.reachable and res.torque_ok and res.motion_ok and res.feasible, res.reason
+    assert 0 < res.max_torque_ratio < 1
+    placed = robots.frame_placement(lwr, res.q, lwr.grasp_frame)
+    np.testing.assert_allclose(placed.translation, (origin * grasp).translation, atol=1e-4)
+
+
+def test_unreachable_candidate_is_marked(lwr, bench):
+    _, grasp = bench
+    far = pin.SE3(np.eye(3), np.array([2.0, 0.0, 0.25]))
+    res = robots.arm_feasibility(lwr, grasp, far, np.zeros(6), [1, 0, 0], 0.1, 1.0, opening=0.003)
+    assert not res.reachable and not res.feasible
+    assert "unreachable" in res.reason
+
+
+def test_torque_infeasible_candidate_names_the_joint(lwr, bench):
+    origin, grasp = bench
+    res = robots.arm_feasibility(lwr, grasp, origin, np.array([0, 0, 0, 0, 0, 300.0]), [0, 0, 1], 0.0, 1.0, opening=0.003)
+    assert res.reachable and not res.torque_ok
+    assert "exceeds its limit" in res.reason and "lwr_a" in res.reason
+    assert res.max_torque_ratio > 1
+
+
+def test_motion_beyond_delta_is_marked(lwr, bench):
+    origin, grasp = bench
+    res = robots.arm_feasibility(lwr, grasp, origin, np.zeros(6), [1, 0, 0], math.radians(30), math.radians(20),
+                                 opening=0.003, n_steps=2)
+    assert res.reachable and not res.motion_ok
+    assert "motion limit" in res.reason

@@ -1,0 +1,87 @@
+"""meshcat scenes: local server lifecycle, static HTML export, and a real headless-Chromium render."""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from fracgrasp import robots, viewing
+
+
+@pytest.fixture(scope="module")
+def lwr():
+    return robots.load_lwr()
+
+
+def test_meshcat_server_is_local_and_stops(lwr):
+    with viewing.meshcat_session() as vis:
+        assert vis.window.zmq_url.startswith("tcp://127.0.0.1:")
+        assert vis.window.web_url.startswith("http://127.0.0.1:")
+        proc = vis.window.server_proc
+        assert proc.poll() is None
+    assert proc.poll() is not None, "meshcat server still running after the session"
+
+
+def test_meshcat_server_stops_on_error():
+    with pytest.raises(RuntimeError, match="boom"), viewing.meshcat_session() as vis:
+        proc = vis.window.server_proc
+        raise RuntimeError("boom")
+    assert proc.poll() is not None
+
+
+def _scene(lwr, tmp_path, with_robot: bool, animate: bool = False):
+    with viewing.meshcat_session() as vis:
+        viewing.set_camera(vis, [1.4, -1.2, 1.0], [0.3, 0.0, 0.5])
+        if with_robot:
+            scene = viewing.RobotScene(vis, lwr)
+            q = robots.neutral_configuration(lwr, 0.01, ready=True)
+            scene.show(q)
+            viewing.add_beam(vis, pin.SE3(np.eye(3), np.array([0.7, 0.0, 0.3])), 0.1, radius=0.003)
+            viewing.add_arrows(vis, robots.contact_positions(lwr, q), np.array([[-10.0, 0, 0], [10.0, 0, 0]]))
+            if animate:
+                qs = [q + np.r_[np.full(7, a), 0, 0] for a in np.linspace(0, 0.3, 4)]
+                scene.animate(qs)
+        path = viewing.export_html(vis, tmp_path / ("robot.html" if with_robot else "empty.html"))
+    return path
+
+
+def test_static_html_is_standalone(lwr, tmp_path):
+    html = _scene(lwr, tmp_path, with_robot=True, animate=True).read_text()
+    assert "MeshCat.Viewer" in html and "<script>" in html
+    # three.js is inlined, nothing is fetched from the server or the web.
+    assert "127.0.0.1" not in html and "http://" not in html.split("<script>")[0]
+    assert "set_animation" in html
+
+
+def test_chromium_draws_the_robot(lwr, tmp_path):
+    try:
+        viewing.find_chromium()
+    except FileNotFoundError as err:  # fail loudly: this test must not be skipped silently
+        pytest.fail(str(err))
+    robot_png = viewing.screenshot_html(_scene(lwr, tmp_path, True), tmp_path / "robot.png", size=(640, 480))
+    empty_png = viewing.screenshot_html(_scene(lwr, tmp_path, False), tmp_path / "empty.png", size=(640, 480))
+    stats = viewing.image_stats(robot_png)
+    assert (stats.width, stats.height) == (640, 480)
+    assert stats.std > 5.0 and stats.n_colors > 50, f"blank screenshot: {stats}"
+    from PIL import Image
+
+    a = np.asarray(Image.open(robot_png).convert("RGB"), dtype=int)
+    b = np.asarray(Image.open(empty_png).convert("RGB"), dtype=int)
+    changed = np.mean(np.abs(a - b).max(axis=2) > 40)
+    # The robot covers a few percent of the view; an undrawn scene changes nothing.
+    assert changed > 0.01, f"robot scene differs from the empty scene in only {changed:.2%} of the pixels"
+    # Robot orange (the links) appears in the robot scene; the empty one has
+    # only a few such pixels (the red axis line).
+    orange = (a[..., 0] > 200) & (a[..., 1] > 60) & (a[..., 1] < 160) & (a[..., 2] < 80)
+    orange_empty = (b[..., 0] > 200) & (b[..., 1] > 60) & (b[..., 1] < 160) & (b[..., 2] < 80)
+    assert orange.sum() > 10 * max(int(orange_empty.sum()), 20)
+
+
+def test_arrow_transform_points_along_the_vector():
+    for v in (np.array([1.0, 0, 0]), np.array([0, -2.0, 0]), np.array([0.3, 0.4, -1.0]), np.array([0, 1.0, 0])):
+        T = viewing._arrow_transform(np.zeros(3), v, 0.5)
+        y = T[:3, :3] @ np.array([0.0, 1.0, 0.0])
+        np.testing.assert_allclose(y, v / np.linalg.norm(v), atol=1e-12)
+        np.testing.assert_allclose(T[:3, 3], 0.25 * v / np.linalg.norm(v), atol=1e-12)
+        np.testing.assert_allclose(T[:3, :3].T @ T[:3, :3], np.eye(3), atol=1e-12)
