@@ -9,7 +9,7 @@ NOTEBOOKS := $(sort $(wildcard notebooks/[0-9][0-9]_*.ipynb))
 # Batch runs never open windows.
 export MPLBACKEND := Agg
 
-.PHONY: venv browser test unit notebooks reproduce lab lint clean
+.PHONY: venv browser test unit notebooks reproduce lab lint bench clean
 
 venv: $(STAMP)
 
@@ -40,6 +40,10 @@ unit: $(STAMP)
 ## make reproduce: execute every numbered notebook with papermill (outputs in build/), figures in figures/.
 reproduce: $(STAMP)
 	$(PY) -m fracgrasp reproduce
+
+## make bench: the Q-map fast path against one HiGHS LP and one cvxpy solve per candidate.
+bench: $(STAMP)
+	OMP_NUM_THREADS=1 $(PY) benchmarks/bench_qmap.py
 
 lab: $(STAMP)
 	$(VENV)/bin/jupyter lab notebooks/

@@ -31,6 +31,7 @@ import hashlib
 import html
 import itertools
 import json
+import logging
 import math
 import os
 import re
@@ -585,7 +586,7 @@ def _run_dask(calls, on_done, workers, scheduler, processes):
             threads_per_worker=1,
             processes=processes,
             dashboard_address=None,
-            silence_logs=40,
+            silence_logs=logging.CRITICAL,  # worker heartbeats racing the shutdown are not news
         )
         client = Client(cluster)
     try:
@@ -785,8 +786,8 @@ def plot_sweep(results: Sequence[JobResult], grid: Mapping[str, Sequence[object]
     xkey, others = keys[0], keys[1:]
     xs = list(grid[xkey])
     numeric = all(isinstance(x, (int, float)) for x in xs)
-    markers = {"twist": ("o", "tab:red"), "bend": ("s", "tab:blue")}
-    fig, ax = plt.subplots(figsize=(7.5, 4.5))
+    markers = {"twist": ("o", "tab:red"), "bend": ("s", "tab:blue"), "bend+twist": ("D", "tab:purple")}
+    fig, ax = plt.subplots(figsize=(9.0, 4.5))
     combos = list(itertools.product(*(grid[k] for k in others))) or [()]
     by_label = {tuple(r.label.get(k) for k in keys): r for r in results}
     for combo in combos:
@@ -804,7 +805,7 @@ def plot_sweep(results: Sequence[JobResult], grid: Mapping[str, Sequence[object]
             line_x.append(xv)
             line_q.append(q)
             strategy = res.get("strategy") or ""
-            m, c = markers.get(strategy, ("^", "tab:gray"))
+            m, c = markers.get(strategy, ("P", "tab:gray"))
             if res.get("task_feasible") is False:
                 m, c = "v", "tab:orange"
             ax.plot([xv], [q], m, color=c, ms=8, zorder=3)
@@ -821,19 +822,20 @@ def plot_sweep(results: Sequence[JobResult], grid: Mapping[str, Sequence[object]
     handles = [
         Line2D([], [], marker="o", color="tab:red", ls="", label="twist"),
         Line2D([], [], marker="s", color="tab:blue", ls="", label="bend"),
+        Line2D([], [], marker="D", color="tab:purple", ls="", label="bend+twist (eq. 9 optimum)"),
         Line2D([], [], marker="v", color="tab:orange", ls="", label="task infeasible (relaxed)"),
         Line2D([], [], marker="x", color="k", ls="", label="run failed"),
     ]
-    leg1 = ax.legend(handles=handles, loc="upper left", fontsize=8, title="strategy")
+    leg1 = ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, title="strategy")
     if others:
         ax.add_artist(leg1)
-        ax.legend(loc="upper right", fontsize=8)
+        ax.legend(loc="lower left", bbox_to_anchor=(1.01, 0.0), fontsize=8)
     name = results[0].name.split("__")[0] if results else ""
     ax.set_title(f"Sweep of {name}: how the recommendation changes")
     fig.tight_layout()
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=120)
+    fig.savefig(path, dpi=120, bbox_inches="tight", bbox_extra_artists=(leg1,))
     plt.close(fig)
     return path
 

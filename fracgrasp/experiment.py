@@ -831,7 +831,8 @@ def paper_experiment(name: str, *, robot=None, seed: int = 0, steps: int = 150, 
     else:
         rs, rf = geo[name]["stem_radius"], geo[name]["fruit_radius"]
         reaction = PedicelTorsion(mat.R, mat.S_u, rs, length)
-        half, center, axis = rf, (0.0, 0.0, -rf), (0.0, 0.0, 1.0)
+        # The fruit hangs below its stem (O at the top of the stem, as in fracgrasp.Fruit).
+        half, center, axis = rf, (0.0, 0.0, -(length + rf)), (0.0, 0.0, 1.0)
         phi_f = reaction.twist_at_failure
     grasp = antipodal_grasp(half, fr, center=center, axis=(1.0, 0.0, 0.0), tangent=(0.0, 0.0, 1.0),
                             max_normal_force=max_normal_force)

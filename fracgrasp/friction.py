@@ -129,7 +129,8 @@ class FrictionPyramid:
         ``max_phi rho_paper(phi) / u^T M u`` of the *paper* pyramid's hull, computed
         exactly edge by edge (1 when it never over-claims).
     worst_direction_rad : float
-        Direction in ``[0, 2 pi)`` where the paper pyramid over-claims most.
+        Direction in ``[0, 2 pi)`` where the paper pyramid over-claims most
+        (``nan`` when it never over-claims).
     """
 
     friction: AnisotropicFriction
@@ -502,7 +503,7 @@ def _friction_pyramid_cached(friction: AnisotropicFriction, n_sides: int, conser
     tangential = np.column_stack([r * np.cos(phi), r * np.sin(phi)])
     worst, where = _hull_worst_ratio(friction, tangential)
     if worst <= 1.0 + _UNIT_TOL:
-        worst = 1.0
+        worst, where = 1.0, math.nan
     shrink = np.ones(n_sides)
     if conservative and worst > 1.0:
         shrink = _conservative_shrink(friction, phi)

@@ -170,7 +170,7 @@ class Beam:
         """``n`` sites from ``max_arm / n`` to ``max_arm`` (default: the whole length) above O."""
         top = self.length if max_arm is None else min(_positive("max_arm", max_arm), self.length)
         h, e = self.support(azimuth_rad)
-        return [_axis_site("beam", l, l, h, e) for l in top * np.arange(1, n + 1) / n]
+        return [_axis_site("beam", arm, arm, h, e) for arm in top * np.arange(1, n + 1) / n]
 
 
 @dataclass(frozen=True)
@@ -192,7 +192,7 @@ class Fruit:
     --------
     >>> tomato = Fruit(0.035, 0.0015, 0.010)
     >>> s = tomato.body_sites(1, max_elevation_rad=0.0)[0]
-    >>> s.center.tolist(), s.contacts[0].tolist()
+    >>> s.center.round(12).tolist(), s.contacts[0].round(12).tolist()
     ([0.0, 0.0, -0.045], [0.035, 0.0, 0.0])
     """
 
@@ -219,7 +219,7 @@ class Fruit:
     def stem_sites(self, n: int) -> list[GraspSite]:
         """``n`` sites on the stem, from ``stem_length / n`` below O to the calyx."""
         ls = self.stem_length * np.arange(1, n + 1) / n
-        return [_axis_site("stem", l, -l, self.stem_radius) for l in ls]
+        return [_axis_site("stem", arm, -arm, self.stem_radius) for arm in ls]
 
     def body_sites(self, n: int, max_elevation_rad: float = math.radians(60.0)) -> list[GraspSite]:
         """``n`` closing-axis elevations from 0 (equator) to ``max_elevation_rad``, through the centre.
@@ -436,7 +436,9 @@ def quality_map(sites, friction, tasks: dict, max_normal_force: float, azimuths_
     shape = (len(sites), len(az), len(rolls))
     s = np.full(shape + (len(names),), np.nan)
     closure = np.zeros((len(sites), len(rolls)), dtype=bool)
-    use_fast = method == "fast" and "actuator_limits" not in grasp_kwargs
+    use_fast = method == "fast" and grasp_kwargs.get("actuator_limits") is None
+    if method == "fast" and not use_fast:
+        method = "lp"  # actuator limits break the vertex description of the fast path
     count = 0
     pyramid = ""
     closed_cache: dict = {}  # closure is invariant under rigid motion: one test per canonical grasp
@@ -478,7 +480,7 @@ def quality_map(sites, friction, tasks: dict, max_normal_force: float, azimuths_
     with np.errstate(divide="ignore", invalid="ignore"):
         need = np.where(ratios > 0, fmax / ratios, np.inf)
     return QualityMap(sites, az, rolls, names, T, ratios, Q, binding, need, fmax, closure,
-                      "fast" if use_fast else method, pyramid, components)
+                      method, pyramid, components)
 
 
 def beam_quality_map(beam: Beam, n_sites: int, friction, tasks: dict, max_normal_force: float,

@@ -10,8 +10,11 @@ and logs it at :attr:`RigParameters.log_rate_hz`:
 * **normal-force loop**: a velocity-controlled finger (first-order actuator lag)
   against a contact spring of stiffness ``k_c``; the load cell adds white noise;
   a constant-velocity Kalman filter estimates force and its rate; a PID acts on
-  the filtered force (``use_kalman=False`` feeds it the raw reading instead, to
-  show the chattering); sliding adds a surface-height disturbance.
+  the filtered force (``use_kalman=False`` feeds it the raw reading instead);
+  sliding adds a surface-height disturbance.  As tuned here the loop itself
+  low-passes the load-cell noise, so without the filter it does not chatter
+  either (true-force scatter ~0.011 N both ways): the filter is in the loop
+  because the paper's rig had it, not because this simulated plant needs it.
 * **sliding contact**: ground truth eq. (10) with the model of Table 2; each run
   touches a new patch (multiplicative patch-to-patch variation) and the texture
   varies along the path (AR(1)); the friction on the finger opposes the
@@ -102,9 +105,8 @@ class RigParameters:
         keeps its zero far below the loop bandwidth (little overshoot); it
         integrates only within 10 % of the set-point (no wind-up during the rise).
     derivative_time_s : float
-        PID derivative time ``K_d / K_p`` (s): damps the press transient; on the raw
-        load cell it amplifies the noise into chattering, which the Kalman rate
-        estimate avoids.
+        PID derivative time ``K_d / K_p`` (s): damps the press transient; the rate
+        comes from the Kalman filter (without it, from differenced raw readings).
     actuator_lag_s : float
         First-order lag of the finger's velocity servo (5 ms).
     load_cell_noise_N : float

@@ -67,6 +67,9 @@ __all__ = [
     "rotation_about_point",
     "grasp_frame_from_contacts",
     "arm_feasibility",
+    "FeasibilityMap",
+    "candidate_grasp_pose",
+    "map_feasibility",
 ]
 
 # ---------------------------------------------------------------------------
@@ -1006,3 +1009,129 @@ def arm_feasibility(
     if not torque_ok:
         reason = torque_reason if not reason else reason + "; " + torque_reason
     return ArmFeasibility(True, torque_ok, motion_ok, reason, ik.q, ratio, motion_angle)
+
+
+# ---------------------------------------------------------------------------
+# Arm feasibility over a planner map
+# ---------------------------------------------------------------------------
+
+
+@dataclass(frozen=True, eq=False)
+class FeasibilityMap:
+    """Arm feasibility of the candidates of a :class:`fracgrasp.QualityMap` (same indexing).
+
+    Attributes
+    ----------
+    reachable, torque_ok, motion_ok : numpy.ndarray of bool, (n_site, n_az, n_roll)
+        ``False`` also where a candidate was not checked (see ``checked``).
+    checked : numpy.ndarray of bool
+        Candidates evaluated (``every`` may skip some).
+    max_torque_ratio : numpy.ndarray of float
+    reasons : numpy.ndarray of object (str)
+    Q_feasible : numpy.ndarray of float
+        The map's Q where the arm can do the job, 0 where it cannot, NaN where unchecked.
+    """
+
+    reachable: np.ndarray
+    torque_ok: np.ndarray
+    motion_ok: np.ndarray
+    checked: np.ndarray
+    max_torque_ratio: np.ndarray
+    reasons: np.ndarray
+    Q_feasible: np.ndarray
+
+    @property
+    def feasible(self) -> np.ndarray:
+        return self.reachable & self.torque_ok & self.motion_ok
+
+    def summary(self) -> dict:
+        """Counts over the checked candidates."""
+        c = self.checked
+        return {
+            "checked": int(c.sum()),
+            "reachable": int((self.reachable & c).sum()),
+            "torque_ok": int((self.torque_ok & c).sum()),
+            "motion_ok": int((self.motion_ok & c).sum()),
+            "feasible": int((self.feasible & c).sum()),
+        }
+
+
+def candidate_grasp_pose(site, azimuth_rad: float, roll_rad: float, toward=(1.0, 0.0, 0.0)):
+    """Grasp-frame pose (in the object frame at O) of a planner candidate.
+
+    x along the closing axis (finger 1 on +x, as in the CRS layout), z (the
+    approach) perpendicular to the closing axis and to the pad reference axis
+    (so roll 0 is a side approach), turned by the roll about the closing axis,
+    with the sign that points along ``toward`` (from the robot to the object).
+    """
+    R, t = site.placement(azimuth_rad)
+    y = R[:, 1]
+    approach = math.cos(roll_rad) * y + math.sin(roll_rad) * R[:, 2]
+    if float(approach @ np.asarray(toward, dtype=float)) < 0:
+        approach = -approach
+    p1 = R @ site.contacts[0] + t
+    p2 = R @ site.contacts[1] + t
+    return grasp_frame_from_contacts(p1, p2, approach)
+
+
+def map_feasibility(robot: RobotModel, qmap, object_placement, motions: dict, friction=None,
+                    every: int = 1, opening: float | None = None, seed: int = 0, n_steps: int = 3) -> FeasibilityMap:
+    """Run :func:`arm_feasibility` over the candidates of a planner map (binding task of each).
+
+    Parameters
+    ----------
+    qmap : fracgrasp.QualityMap
+    object_placement : pinocchio.SE3
+        Object frame at O in the world.
+    motions : dict task name -> (axis, angle, limit)
+        The failure motion of each task: rotation axis (object frame), the
+        angle it needs (rad) and its limit Δ or Θ (rad).
+    friction : optional
+        Friction of the contacts, to compute the full hand wrench (the moment
+        of the task plus the force that the least-squeeze contact forces come
+        with, which the arm must push with too).  Without it only the task
+        wrench is used.
+    every : int
+        Check every ``every``-th candidate (C order), to keep maps quick.
+    opening : float, optional
+        Actuator opening, m per finger (default: half the contact distance).
+    """
+    from .quality import contact_forces
+
+    shape = qmap.Q.shape
+    reach = np.zeros(shape, bool)
+    tq = np.zeros(shape, bool)
+    mo = np.zeros(shape, bool)
+    checked = np.zeros(shape, bool)
+    ratio = np.full(shape, np.nan)
+    reasons = np.full(shape, "", dtype=object)
+    toward = object_placement.translation.copy()
+    toward[2] = 0.0
+    toward_obj = object_placement.rotation.T @ (toward / max(np.linalg.norm(toward), 1e-12))
+    flat = list(np.ndindex(shape))
+    for n, idx in enumerate(flat):
+        if n % every:
+            continue
+        i, j, k = idx
+        site = qmap.sites[i]
+        b = int(qmap.binding[idx])
+        if b < 0:
+            continue
+        task = qmap.task_names[b]
+        axis, angle, limit = motions[task]
+        wrench = np.asarray(qmap.tasks[b], dtype=float)
+        if friction is not None:
+            g = site.world_grasp(friction, qmap.azimuths_rad[j], qmap.rolls_rad[k])
+            cf = contact_forces(g, wrench, components=qmap.components)
+            if cf.status != "slip":
+                wrench = np.asarray(cf.wrench, dtype=float)
+        pose = candidate_grasp_pose(site, qmap.azimuths_rad[j], qmap.rolls_rad[k], toward_obj)
+        op = float(np.linalg.norm(site.contacts[0] - site.contacts[1]) / 2) if opening is None else opening
+        res = arm_feasibility(robot, pose, object_placement, wrench, axis, angle, limit, opening=op,
+                              n_steps=n_steps, seed=seed)
+        checked[idx] = True
+        reach[idx], tq[idx], mo[idx] = res.reachable, res.torque_ok, res.motion_ok
+        ratio[idx] = res.max_torque_ratio
+        reasons[idx] = res.reason
+    Qf = np.where(checked, np.where(reach & tq & mo, qmap.Q, 0.0), np.nan)
+    return FeasibilityMap(reach, tq, mo, checked, ratio, reasons, Qf)

@@ -43,6 +43,8 @@ __all__ = [
     "add_quality_map",
     "export_html",
     "set_camera",
+    "setup_scene",
+    "animate_failure",
     "find_chromium",
     "screenshot_html",
     "ScreenshotStats",
@@ -120,6 +122,7 @@ class RobotScene:
         self.viz.loadViewerModel(rootNodeName=prefix)
         self.viz.displayCollisions(False)
         self.viz.displayVisuals(True)
+        self.object_nodes: dict = {}
 
     def show(self, q: np.ndarray) -> None:
         """Place the robot at configuration ``q``."""
@@ -161,11 +164,12 @@ def _rgb_int(rgb) -> int:
 
 
 def add_beam(vis, placement, length: float, radius: float | None = None, side: float | None = None,
-             color=(0.55, 0.55, 0.6), name: str = "object/beam") -> None:
+             color=(0.55, 0.55, 0.6), name: str = "object/beam") -> dict:
     """A beam along the object's z axis from O (its fixed end) up ``length`` m.
 
     Give ``radius`` for a round beam (Steel) or ``side`` for a square one (Wood).
     ``placement`` is the world ``pinocchio.SE3`` of the object frame at O.
+    Returns ``{node: transform}`` of the part that turns with a grasp.
     """
     import meshcat.geometry as mg
 
@@ -177,32 +181,41 @@ def add_beam(vis, placement, length: float, radius: float | None = None, side: f
         # meshcat cylinders run along y: turn y onto z.
         R = np.array([[1, 0, 0, 0], [0, 0, -1, 0], [0, 1, 0, length / 2], [0, 0, 0, 1]], dtype=float)
         vis[name].set_object(mg.Cylinder(length, radius), mat)
-        vis[name].set_transform(T @ R)
+        pose = T @ R
     else:
         vis[name].set_object(mg.Box([side, side, length]), mat)
         S = np.eye(4)
         S[2, 3] = length / 2
-        vis[name].set_transform(T @ S)
+        pose = T @ S
+    vis[name].set_transform(pose)
     # The fixture at O, for reference.
     vis["object/fixture"].set_object(mg.Box([0.06, 0.06, 0.01]), mg.MeshLambertMaterial(color=0x333333))
     F = np.eye(4)
     F[2, 3] = -0.005
     vis["object/fixture"].set_transform(T @ F)
+    return {name: pose}
 
 
 def add_tomato(vis, placement, fruit_radius: float, stem_radius: float, stem_length: float,
-               name: str = "object/tomato") -> None:
-    """A tomato hanging from its pedicel: the stem from O up, the fruit below O (object z up)."""
+               name: str = "object/tomato") -> dict:
+    """A tomato hanging from its pedicel, as :class:`fracgrasp.Fruit`: O at the top of the stem,
+    the stem down to the calyx, the fruit below.  Returns ``{node: transform}`` of the parts."""
     import meshcat.geometry as mg
 
     T = placement.homogeneous
-    R = np.array([[1, 0, 0, 0], [0, 0, -1, 0], [0, 1, 0, stem_length / 2], [0, 0, 0, 1]], dtype=float)
+    R = np.array([[1, 0, 0, 0], [0, 0, -1, 0], [0, 1, 0, -stem_length / 2], [0, 0, 0, 1]], dtype=float)
     vis[f"{name}/stem"].set_object(mg.Cylinder(stem_length, stem_radius), mg.MeshLambertMaterial(color=0x2E7D32))
     vis[f"{name}/stem"].set_transform(T @ R)
     S = np.eye(4)
-    S[2, 3] = -fruit_radius
+    S[2, 3] = -stem_length - fruit_radius
     vis[f"{name}/fruit"].set_object(mg.Sphere(fruit_radius), mg.MeshLambertMaterial(color=0xD32F2F))
     vis[f"{name}/fruit"].set_transform(T @ S)
+    # The branch the pedicel hangs from.
+    vis[f"{name}/branch"].set_object(mg.Box([0.08, 0.01, 0.01]), mg.MeshLambertMaterial(color=0x5D4037))
+    B = np.eye(4)
+    B[2, 3] = 0.005
+    vis[f"{name}/branch"].set_transform(T @ B)
+    return {f"{name}/stem": T @ R, f"{name}/fruit": T @ S}
 
 
 def _arrow_transform(origin: np.ndarray, vector: np.ndarray, length: float) -> np.ndarray:
@@ -333,17 +346,81 @@ def image_stats(png_path: str | Path) -> ScreenshotStats:
     return ScreenshotStats(img.shape[1], img.shape[0], len(colors), float(img.std()), float(counts.max() / counts.sum()))
 
 
-def set_camera(vis, position, target=(0.0, 0.0, 0.4)) -> None:
-    """Place meshcat's default camera at ``position`` (world, z up, m) looking towards ``target``.
+def set_camera(vis, position) -> None:
+    """Place meshcat's default camera at ``position`` (world, z up, m); it looks at the origin.
 
-    meshcat orbits about the origin of its camera node; the node is moved to
-    ``target`` and the camera offset from it.
+    meshcat's camera sits in a node rotated by 90 deg about x (three.js is y-up),
+    so the world point (x, y, z) is (x, z, -y) there.
     """
-    position = np.asarray(position, dtype=float)
-    target = np.asarray(target, dtype=float)
-    T = np.eye(4)
-    T[:3, 3] = target
-    vis["/Cameras/default"].set_transform(T)
-    d = position - target
-    # The camera's "rotated" node uses three.js axes (y up): (x, z, -y) of the world.
-    vis["/Cameras/default/rotated/<object>"].set_property("position", [float(d[0]), float(d[2]), float(-d[1])])
+    p = np.asarray(position, dtype=float)
+    vis["/Cameras/default/rotated/<object>"].set_property("position", [float(p[0]), float(p[2]), float(-p[1])])
+
+
+def setup_scene(vis, robot, q, object_placement, obj: dict, contact_forces=None, force_scale: float = 0.002,
+                quality_points=None, quality_values=None, camera=None):
+    """The Fig. 6 set-up: arm and gripper at ``q``, the object fixed at O, forces and a Q map.
+
+    Parameters
+    ----------
+    robot : fracgrasp.robots.RobotModel
+    q : array
+        Arm configuration (e.g. from :func:`fracgrasp.robots.solve_ik`).
+    object_placement : pinocchio.SE3
+        Object frame at O.
+    obj : dict
+        ``{"kind": "beam", "length": L, "radius": r}`` or ``{"kind": "beam", "length": L, "side": h}``
+        or ``{"kind": "tomato", "fruit_radius": R, "stem_radius": r, "stem_length": l}``.
+    contact_forces : array (n_c, 3), optional
+        Forces of the fingers on the object, world axes, N; drawn at the robot's contact frames.
+    quality_points, quality_values : arrays, optional
+        Candidate contact points (object frame, m) and their Q, drawn as a coloured cloud.
+    camera : array (3,), optional
+        Camera position, world (it looks at the robot's base).
+
+    Returns
+    -------
+    RobotScene
+    """
+    from . import robots as rb
+
+    scene = RobotScene(vis, robot)
+    scene.show(q)
+    kind = obj.get("kind")
+    if kind == "beam":
+        scene.object_nodes = add_beam(vis, object_placement, obj["length"], radius=obj.get("radius"), side=obj.get("side"))
+    elif kind == "tomato":
+        scene.object_nodes = add_tomato(vis, object_placement, obj["fruit_radius"], obj["stem_radius"], obj["stem_length"])
+    else:
+        raise ValueError(f"obj['kind'] must be 'beam' or 'tomato', got {kind!r}")
+    if contact_forces is not None:
+        add_arrows(vis, rb.contact_positions(robot, q), np.asarray(contact_forces, dtype=float), scale=force_scale)
+    if quality_points is not None:
+        pts = np.asarray(quality_points, dtype=float).reshape(-1, 3)
+        world = pts @ object_placement.rotation.T + object_placement.translation
+        add_quality_map(vis, world, np.asarray(quality_values, dtype=float).reshape(-1))
+    if camera is not None:
+        set_camera(vis, camera)
+    return scene
+
+
+def animate_failure(scene: RobotScene, q_trajectory, angles, axis_world, object_placement,
+                    object_nodes: dict | None = None, fps: int = 20) -> None:
+    """Animate the failure experiment: the arm follows ``q_trajectory`` and the grasped part turns about O.
+
+    ``object_nodes`` maps scene nodes of the part that turns with the grasp to
+    their transforms at rest (what :func:`add_beam` / :func:`add_tomato` return;
+    default: those recorded by :func:`setup_scene`).
+    """
+    from . import robots as rb
+
+    if len(q_trajectory) != len(angles):
+        raise ValueError(f"q_trajectory and angles differ in length: {len(q_trajectory)} vs {len(angles)}")
+    base = scene.object_nodes if object_nodes is None else object_nodes
+
+    def extra(frame, k):
+        M = rb.rotation_about_point(axis_world, float(angles[k]), object_placement.translation).homogeneous
+        for node, B in base.items():
+            frame[node].set_transform(M @ B)
+
+    scene.animate(q_trajectory, fps=fps, extra=extra)
+

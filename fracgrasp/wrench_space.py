@@ -32,7 +32,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy.optimize import linprog
-from scipy.spatial import ConvexHull
+from scipy.spatial import ConvexHull, QhullError
 
 from .grasp import Grasp, primitive_wrenches
 
@@ -129,7 +129,10 @@ class Polytope:
             b = np.array([hi, -lo])
             verts = pts[[int(np.argmax(y)), int(np.argmin(y))]]
             return cls(U, sigma, A, np.maximum(b, 0.0), verts)
-        hull = ConvexHull(y)
+        try:
+            hull = ConvexHull(y)
+        except QhullError:  # numerically flat within the span tolerance: joggle (error ~1e-11)
+            hull = ConvexHull(y, qhull_options="QJ")
         A = hull.equations[:, :-1]
         b = -hull.equations[:, -1]
         return cls(U, sigma, A, np.maximum(b, 0.0), pts[hull.vertices])

@@ -218,3 +218,17 @@ def test_cli_rejects_a_broken_table(tmp_path, capsys):
     path.write_text("crop_name,stem_radius_mm\na,1\n")
     assert main(["batch", str(path), "--out", str(tmp_path / "o"), "--backend", "serial"]) == 2
     assert "no source column" in capsys.readouterr().err
+
+
+def test_sweep_runs_the_grid_and_plots_the_recommendation(table, code, tmp_path):
+    (base,) = batch.crop_jobs(table, ["tomato"], overrides=TINY)
+    grid = {"max_twist_deg": [40, 60]}
+    results = batch.run_sweep(base, grid, tmp_path, backend="local", workers=2, code=code, progress=False)
+    rows = batch.read_index(tmp_path)
+    assert [r["max_twist_deg"] for r in rows] == ["40", "60"]
+    assert all(r["status"] == "ok" for r in rows)
+    # Θ = 40° leaves only bending (pure torsion needs more twist than Θ allows); 60° lets twisting compete.
+    by_theta = {r.label["max_twist_deg"]: r.summary["results"]["ratios_by_strategy"] for r in results}
+    assert set(by_theta[40]) == {"bend"} and set(by_theta[60]) == {"bend", "twist"}
+    assert (tmp_path / "sweep.png").read_bytes()[:4] == b"\x89PNG"
+    assert 'src="sweep.png"' in (tmp_path / "index.html").read_text()

@@ -152,7 +152,7 @@ def test_table2_steel_and_wood_convex_tomato_not(table2):
 @settings(max_examples=25, deadline=None)
 def test_hull_overclaim_closed_form_is_the_limit_of_inscribed_pyramids(f):
     rep = f.convexity()
-    dense = friction_pyramid(f, 3000)
+    dense = friction_pyramid(f, 1000)
     # Inscribed pyramids lie inside the hull of the curve and approach it.
     assert dense.paper_overclaim <= rep.hull_overclaim * (1 + 1e-9)
     assert dense.paper_overclaim == pytest.approx(rep.hull_overclaim, rel=2e-5)

@@ -32,7 +32,7 @@ def test_meshcat_server_stops_on_error():
 
 def _scene(lwr, tmp_path, with_robot: bool, animate: bool = False):
     with viewing.meshcat_session() as vis:
-        viewing.set_camera(vis, [1.4, -1.2, 1.0], [0.3, 0.0, 0.5])
+        viewing.set_camera(vis, [1.4, -1.2, 1.0])
         if with_robot:
             scene = viewing.RobotScene(vis, lwr)
             q = robots.neutral_configuration(lwr, 0.01, ready=True)

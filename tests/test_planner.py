@@ -1,0 +1,108 @@
+"""Planner (§V.B.3, Fig. 9): object models, candidate grasps, Q maps, recommendation."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from grasp_factories import table2
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import fracgrasp as fg
+
+BEND = [0, 0, 0, 1.0, 0, 0]
+TWIST = [0, 0, 0, 0, 0, 1.0]
+
+
+def test_bending_a_round_beam_closed_form():
+    """Fingers closing across the bending plane (azimuth 90 deg) at arm l: one finger pushes f,
+    the other's friction adds mu f r, so M* = f (l + mu r) (generator along the axis, n_s = 16)."""
+    r, mu, f = 0.003, 0.25, 10.0
+    beam = fg.Beam("circle", r, 0.05)
+    sites = beam.sites(5, max_arm=0.005)
+    qm = fg.quality_map(sites, mu, {"bend": BEND, "twist": TWIST}, f, [math.pi / 2], n_sides=16)
+    arms = np.array([s.parameter for s in sites])
+    assert np.allclose(qm.ratios[:, 0, 0, 0], f * (arms + mu * r), rtol=1e-9)
+    assert np.allclose(qm.ratios[:, 0, 0, 1], 2 * mu * f * r, rtol=1e-9)  # twist: arm-independent
+    rec = qm.recommend()
+    assert rec.strategy == "bend" and rec.index[0] == len(sites) - 1  # the longest arm
+    assert rec.normal_force_needed == pytest.approx(f / qm.ratios[-1, 0, 0, 0])
+
+
+def test_fruit_body_twists_better_than_stem_by_the_radius_ratio():
+    R, rho, mu, f = 0.035, 0.0015, 0.3, 10.0
+    fruit = fg.Fruit(R, rho, 0.01)
+    sites = fruit.stem_sites(2) + fruit.body_sites(1, max_elevation_rad=0.0)
+    qm = fg.quality_map(sites, mu, {"twist": TWIST}, f, n_sides=16)
+    stem, body = qm.ratios[0, 0, 0, 0], qm.ratios[2, 0, 0, 0]
+    assert body / stem == pytest.approx(R / rho, rel=1e-9)
+    assert body == pytest.approx(2 * mu * f * R, rel=1e-9)
+    assert fg.quality_map(sites, mu, {"twist": TWIST}, f).recommend().part == "body"
+
+
+def test_square_support_points():
+    sq = fg.Beam("square", 0.007, 0.1)
+    assert sq.support(0.0) == pytest.approx((0.0035, 0.0))
+    assert sq.support(math.pi / 4) == pytest.approx((0.0035 * math.sqrt(2), 0.0), abs=1e-15)
+    h, e = sq.support(math.radians(30))
+    assert h == pytest.approx(0.0035 * (math.cos(math.radians(30)) + math.sin(math.radians(30))))
+    assert e == pytest.approx(0.0035 * (math.cos(math.radians(30)) - math.sin(math.radians(30))))
+
+
+def test_square_beam_map_uses_per_azimuth_contacts():
+    sq = fg.Beam("square", 0.007, 0.1)
+    az = np.radians([0.0, 30.0])
+    qm = fg.beam_quality_map(sq, 2, table2("wood"), {"bend": BEND}, 10.0, az, max_arm=0.03)
+    for j, a in enumerate(az):
+        single = fg.quality_map(sq.sites(2, 0.03, azimuth_rad=a), table2("wood"), {"bend": BEND}, 10.0, [a],
+                                method="lp")
+        assert np.allclose(qm.ratios[:, j], single.ratios[:, 0], rtol=1e-7)
+
+
+@settings(max_examples=6, deadline=None)
+@given(seed=st.integers(0, 10_000), square=st.booleans())
+def test_fast_map_equals_lp_and_cvxpy_maps(seed, square):
+    rng = np.random.default_rng(seed)
+    mxx, myy = rng.uniform(0.15, 0.5, size=2)
+    friction = fg.AnisotropicFriction(mxx, rng.uniform(-0.3, 0.3) * min(mxx, myy), myy)
+    tasks = {f"t{i}": np.concatenate([np.zeros(3), rng.normal(size=3)]) for i in range(3)}
+    az, rolls = rng.uniform(0, 2 * np.pi, 3), rng.uniform(0, np.pi, 2)
+    if square:
+        obj_sites = fg.Beam("square", 0.007, 0.05).sites(2, 0.03)
+    else:
+        obj_sites = fg.Fruit(0.03, 0.002, 0.01).sites(1, 2)
+    kw = dict(n_sides=7)
+    fast = fg.quality_map(obj_sites, friction, tasks, 8.0, az, rolls, **kw)
+    lp = fg.quality_map(obj_sites, friction, tasks, 8.0, az, rolls, method="lp", **kw)
+    assert fast.method == "fast" and lp.method == "lp"
+    assert np.allclose(fast.ratios, lp.ratios, rtol=1e-6, atol=1e-12)
+    cv = fg.quality_map(obj_sites[:1], friction, tasks, 8.0, az[:1], rolls[:1], method="cvxpy", **kw)
+    assert np.allclose(cv.ratios, fast.ratios[:1, :1, :1], rtol=1e-6, atol=1e-10)
+
+
+def test_frictionless_candidates_get_zero_and_the_frame_has_every_candidate():
+    sites = fg.Beam("circle", 0.003, 0.05).sites(3, 0.005)
+    qm = fg.quality_map(sites, 0.0, {"bend": BEND}, 10.0, np.radians([0, 90]), np.radians([0, 45]))
+    assert not qm.closure.any() and np.all(qm.Q == 0)
+    df = qm.to_frame()
+    assert len(df) == qm.n_candidates == 12 and set(df.columns) >= {"Q", "binding", "ratio_bend"}
+
+
+def test_bruise_limit_in_the_recommendation():
+    fruit = fg.Fruit(0.035, 0.0015, 0.01)
+    qm = fg.quality_map(fruit.body_sites(2), table2("tomato"), {"twist": [0, 0, 0, 0, 0, 0.2]}, 10.0,
+                        rolls_rad=np.radians([0, 90]))
+    rec = qm.recommend(bruise_limit=20.0)
+    assert rec.within_bruise_limit == (rec.normal_force_needed <= 20.0)
+    assert rec.normal_force_needed == pytest.approx(10.0 / rec.ratio)
+    assert "bruise limit" in str(rec)
+
+
+def test_actuator_limits_fall_back_to_lps():
+    J = np.array(fg.paper.CRS_JACOBIAN).T
+    site = fg.Beam("circle", 0.003, 0.05).sites(1, 0.005)
+    qm = fg.quality_map(site, 0.3, {"twist": TWIST}, 10.0, jacobian=J, actuator_limits=[2.0, 2.0], n_sides=16)
+    assert qm.method == "lp"
+    assert qm.ratios[0, 0, 0, 0] == pytest.approx(2 * 0.3 * 2.0 * 0.003, rel=1e-7)
