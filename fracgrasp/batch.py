@@ -69,6 +69,9 @@ __all__ = [
 REPORT_TEMPLATE: Path = paths.NOTEBOOKS / "07_crop_report.ipynb"
 """The parameterised crop report."""
 
+CELL_TIMEOUT_S: float = 900.0
+"""Longest a report cell may run in a batch (s); a report that hangs is marked failed."""
+
 INDEX_COLUMNS = (
     "crop",
     "status",
@@ -103,11 +106,14 @@ def run_notebook(
     parameters: Mapping[str, object] | None = None,
     *,
     progress: bool = False,
+    timeout: float | None = None,
 ) -> Path:
     """Execute ``notebook`` with papermill into ``output``, injecting ``parameters``.
 
     The kernel runs with the notebooks folder as working directory, although
     notebooks never rely on it (every path comes from :mod:`fracgrasp.paths`).
+    ``timeout`` (s) bounds each cell, so a hung report fails instead of
+    holding a batch worker forever.
     """
     import papermill as pm
 
@@ -120,6 +126,7 @@ def run_notebook(
         kernel_name="python3",
         cwd=str(paths.NOTEBOOKS),
         progress_bar=progress,
+        execution_timeout=timeout,
     )
     return output
 
@@ -351,10 +358,9 @@ def job_fingerprint(job: ReportJob, template: Path, code: str) -> str:
     h.update(code.encode())
     log = params.get("friction_log")
     if isinstance(log, str) and log.strip():
-        p = Path(log).expanduser()
-        p = p if p.is_absolute() else paths.DATA / p
-        if p.is_file():
-            h.update(p.read_bytes())
+        from .crops import resolve_friction_log
+
+        _hash_files(resolve_friction_log(log), h)
     return h.hexdigest()
 
 
@@ -519,7 +525,7 @@ def execute_job(
     start = time.perf_counter()
     error = None
     try:
-        _in_fresh_thread(run_notebook, Path(template), nb_out, params)
+        _in_fresh_thread(lambda: run_notebook(Path(template), nb_out, params, timeout=CELL_TIMEOUT_S))
     except Exception as exc:  # a failing report is a result, not a crash of the batch
         error = _error_of(exc)
     report = None

@@ -53,6 +53,7 @@ __all__ = [
     "read_crop_table",
     "load_crops",
     "parse_points",
+    "resolve_friction_log",
 ]
 
 BEHAVIOURS = ("ductile", "brittle")
@@ -107,7 +108,13 @@ PARAMETERS: tuple[ParameterSpec, ...] = (
     ParameterSpec(
         "max_deflection_mm", "float", None, "Δ read as a tip deflection (mm) instead of an angle; empty = use max_bend_deg"
     ),
-    ParameterSpec("friction_log", "str", "", "rig log CSV (absolute, or relative to data/); empty = use the coefficients"),
+    ParameterSpec(
+        "friction_log",
+        "str",
+        "",
+        "rig log(s) of fracgrasp.riglogs: a CSV file, a folder of them, or a glob pattern "
+        "(absolute, or relative to data/); empty = use the coefficients",
+    ),
     ParameterSpec("friction_mxx", "float", 0.1749, "mu_xx of eq. (10); Table 2 tomato"),
     ParameterSpec("friction_mxy", "float", 0.0272, "mu_xy of eq. (10); Table 2 tomato"),
     ParameterSpec("friction_myy", "float", 0.3322, "mu_yy of eq. (10); Table 2 tomato"),
@@ -263,7 +270,7 @@ class CropParameters:
     max_bend_angle: float | None
     max_twist: float
     max_deflection: float | None
-    friction_log: Path | None
+    friction_log: tuple[Path, ...] | None
     friction_coefficients: tuple[float, float, float] | None
     friction_scale: float
     gripper: str
@@ -335,16 +342,35 @@ def _positive(name: str, value, origin: str, allow_none: bool = False):
     return value
 
 
-def _resolve_log(text: str, origin: str) -> Path:
+def resolve_friction_log(text: str) -> tuple[Path, ...]:
+    """The rig-log files named by a ``friction_log`` value: a file, a folder (its ``*.csv``), or a
+    glob pattern; relative to :data:`fracgrasp.paths.DATA` unless absolute.  Sorted; may be empty.
+
+    Examples
+    --------
+    >>> resolve_friction_log("no/such/file.csv")
+    ()
+    """
     p = Path(text).expanduser()
     if not p.is_absolute():
         p = paths.DATA / p
-    if not p.is_file():
-        raise CropParameterError("friction_log", text, f"friction_log {text!r}: no such file ({p})", origin)
-    return p
+    if p.is_file():
+        return (p,)
+    if p.is_dir():
+        return tuple(sorted(p.glob("*.csv")))
+    if any(ch in p.name for ch in "*?["):
+        return tuple(sorted(f for f in p.parent.glob(p.name) if f.is_file()))
+    return ()
 
 
-def _check_log(path: Path, text: str, origin: str) -> None:
+def _resolve_log(text: str, origin: str) -> tuple[Path, ...]:
+    files = resolve_friction_log(text)
+    if not files:
+        raise CropParameterError("friction_log", text, f"friction_log {text!r}: no such file, folder or matching files (looked in {paths.DATA} unless absolute)", origin)
+    return files
+
+
+def _check_log(path: tuple[Path, ...], text: str, origin: str) -> None:
     """A friction log must load, validate and give a fit (>= 3 directions) before the report starts."""
     from .harvest import _fit_log
 

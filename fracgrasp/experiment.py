@@ -67,6 +67,7 @@ __all__ = [
     "WOOD_FRACTURE_TOUGHNESS",
     "WOOD_N_PLIES",
     "FAILURE_LOG_FORMAT",
+    "EXPERIMENT_OBJECT_POSITION",
     "SteelBending",
     "WoodBending",
     "PedicelTorsion",
@@ -104,6 +105,10 @@ published values span roughly 0.5 (crack along the grain) to several MPa m^0.5
 
 WOOD_N_PLIES = 14
 """Plies across the 7 mm depth (0.5 mm each, the scale of growth-ring bands)."""
+
+EXPERIMENT_OBJECT_POSITION = (0.65, 0.0, 0.45)
+"""Failure point O in the robot's base frame, m: in front of the arm, where both the LWR IV and the
+Panda reach the side grasps (the paper does not give its bench layout)."""
 
 FAILURE_LOG_FORMAT = "fracgrasp-failurelog/1"
 """Value of the ``format`` header key of failure-experiment logs."""
@@ -776,7 +781,7 @@ class _ArmFollower:
 
 
 def paper_experiment(name: str, *, robot=None, seed: int = 0, steps: int = 150, noise_N: float = 0.0,
-                     max_normal_force=None, friction=None, object_position=(0.70, 0.0, 0.30), **overrides) -> ExperimentTrace:
+                     max_normal_force=None, friction=None, object_position=None, **overrides) -> ExperimentTrace:
     """The §V.B.4 experiment for ``'steel'``, ``'wood'`` or ``'tomato'`` with Table 1 and Table 2 inputs.
 
     Steel and Wood are bent about the object's y axis by a two-finger grasp
@@ -789,8 +794,9 @@ def paper_experiment(name: str, *, robot=None, seed: int = 0, steps: int = 150, 
     Parameters
     ----------
     robot : RobotModel, optional
-        Simulate the arm (the object is then fixed at ``object_position`` in
-        front of it, grasped from the robot's side).
+        Simulate the arm (the object is then fixed at ``object_position``,
+        default :data:`EXPERIMENT_OBJECT_POSITION`, in front of it, grasped
+        from the robot's side).
     max_normal_force : float, optional
         Finger force limit, N (none by default: the forces needed are reported).
     friction : float or AnisotropicFriction, optional
@@ -839,7 +845,8 @@ def paper_experiment(name: str, *, robot=None, seed: int = 0, steps: int = 150, 
     kwargs = dict(step=phi_f / (steps / 2), material=name, section=paper_sections()[name], seed=seed, noise_N=noise_N)
     if robot is not None:
         # Object frame: x away from the robot, z up; the gripper approaches along +x.
-        placement = pin.SE3(np.eye(3), np.asarray(object_position, dtype=float))
+        pos = EXPERIMENT_OBJECT_POSITION if object_position is None else object_position
+        placement = pin.SE3(np.eye(3), np.asarray(pos, dtype=float))
         p1, p2 = (np.array(c_.position) for c_ in grasp.contacts)
         # Closing line along the object's x would point the fingers at the robot;
         # turn the grasp so the fingers close along y and approach along x.

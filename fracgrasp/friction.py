@@ -124,7 +124,7 @@ class FrictionPyramid:
     shrink : ndarray, shape (n_sides,)
         Factor applied to each paper generator's tangential part (all 1 for
         ``'paper'``, and for ``'conservative'`` whenever the paper pyramid does not
-        over-claim; otherwise below 1 only near the dent of the curve).
+        over-claim; otherwise below 1 around the dent of the curve).
     paper_overclaim : float
         ``max_phi rho_paper(phi) / u^T M u`` of the *paper* pyramid's hull, computed
         exactly edge by edge (1 when it never over-claims).
@@ -463,8 +463,10 @@ def friction_pyramid(friction, n_sides: int, conservative: bool = False) -> Fric
     ``h_e / ((n_e . u) mu(u))``, whose maximum over the edge's angular span is found
     from the roots of a degree-6 polynomial (no grid).  The conservative pyramid
     keeps the directions ``phi_k`` and shrinks the generators as little as possible
-    (an LP in their reciprocal radii, cut at each edge's exact worst angle; only
-    generators near the dent of a non-convex curve move); for a convex
+    in the sense of the smallest sum of reciprocal radii (an LP, cut at each edge's
+    exact worst angle).  Generators away from the dent of a non-convex curve stay
+    on it; convexity couples neighbours, so those around the dent move together
+    (Tomato, 15 sides: 7 stay, the largest shrink is ~10%).  For a convex
     curve chords between curve points lie inside it, every ratio is 1 and the two
     pyramids coincide.
 

@@ -105,16 +105,16 @@ def friction_estimate(p: CropParameters) -> FrictionEstimate:
     return FrictionEstimate(model, source, fit, model.convexity(), s)
 
 
-def _fit_log(path):
-    """Load a rig log (:mod:`fracgrasp.riglogs`), reduce its steady slides and fit eq. (10).
+def _fit_log(files):
+    """Load rig logs (:mod:`fracgrasp.riglogs`), reduce their steady slides and fit eq. (10).
 
     One point per slide segment (:func:`fracgrasp.riglogs.sliding_table`), as in
     Fig. 8(a)-(c); the intervals are the fit's Student-t intervals.
     """
     from .identification import fit_friction
-    from .riglogs import load_rig_log, sliding_table
+    from .riglogs import load_rig_logs, sliding_table
 
-    table = sliding_table(load_rig_log(path))
+    table = sliding_table(load_rig_logs(list(files)))
     return fit_friction(
         np.radians(table["direction_deg"].to_numpy()),
         table["normal_N"].to_numpy(),

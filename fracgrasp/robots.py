@@ -778,6 +778,15 @@ def solve_ik(
             # d/dq log6(oMf^-1 oMt) = -Jlog6(oMt^-1 oMf) J_frame (LOCAL).
             J = -pin.Jlog6(dMi.inverse()) @ Jf
             dq = -J.T @ np.linalg.solve(J @ J.T + lam2 * np.eye(6), err)
+            # Joints at a limit that the step pushes further out are frozen for
+            # this step (an active set), so the others do the work instead of
+            # the clamp throwing it away.
+            qa = q[arm_q]
+            blocked = ((qa <= lo[arm_q] + 1e-9) & (dq < 0)) | ((qa >= hi[arm_q] - 1e-9) & (dq > 0))
+            if blocked.any():
+                Jb = J.copy()
+                Jb[:, blocked] = 0.0
+                dq = -Jb.T @ np.linalg.solve(Jb @ Jb.T + lam2 * np.eye(6), err)
             step = np.linalg.norm(dq)
             if step > 0.5:
                 dq *= 0.5 / step

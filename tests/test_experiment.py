@@ -197,7 +197,7 @@ def test_wrist_reading_balances_the_contact_moment():
     lwr = robots.load_lwr()
     tr = X.paper_experiment("wood", robot=lwr, steps=20)
     log = _roundtrip(tr)
-    origin = pin.SE3(np.eye(3), np.array([0.70, 0.0, 0.30]))  # paper_experiment's default placement
+    origin = pin.SE3(np.eye(3), np.array(X.EXPERIMENT_OBJECT_POSITION))
     axis_obj = log.axis
     M_log = log.moment_about_axis()
     for k in (3, len(log.data) // 3):

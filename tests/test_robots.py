@@ -270,3 +270,53 @@ def test_motion_beyond_delta_is_marked(lwr, bench):
                                  opening=0.003, n_steps=2)
     assert res.reachable and not res.motion_ok
     assert "motion limit" in res.reason
+
+
+# --- planner maps ---------------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def steel_map():
+    import fracgrasp as fg
+
+    beam = fg.Beam("circle", 0.003, 0.05, name="steel")
+    tasks = {"bend": [0, 0, 0, 4.67, 0, 0], "twist": [0, 0, 0, 0, 0, 5.39]}
+    return fg.quality_map(beam.sites(2, max_arm=0.005), 0.2, tasks, 10.0, np.radians([0.0, 90.0, 180.0, 270.0]), [0.0])
+
+
+def test_candidate_grasp_pose_matches_the_site(steel_map):
+    site = steel_map.sites[-1]
+    for az in steel_map.azimuths_rad:
+        pose = robots.candidate_grasp_pose(site, az, 0.0, toward=(1.0, 0.0, 0.0))
+        R, t = site.placement(az)
+        p1, p2 = R @ site.contacts[0] + t, R @ site.contacts[1] + t
+        np.testing.assert_allclose(pose.translation, (p1 + p2) / 2, atol=1e-12)
+        np.testing.assert_allclose(pose.rotation[:, 0], (p1 - p2) / np.linalg.norm(p1 - p2), atol=1e-12)
+        assert abs(pose.rotation[:, 2] @ R[:, 2]) < 1e-12  # side approach at roll 0
+        assert pose.rotation[:, 2] @ np.array([1.0, 0.0, 0.0]) >= -1e-12
+
+
+def test_map_feasibility_marks_the_map_and_agrees_with_single_checks(lwr, steel_map):
+    origin = pin.SE3(np.eye(3), np.array([0.65, 0.0, 0.45]))
+    motions = {"bend": ((1.0, 0.0, 0.0), 0.002, 1.0), "twist": ((0.0, 0.0, 1.0), 0.002, 1.0)}
+    fm = robots.map_feasibility(lwr, steel_map, origin, motions, friction=0.2)
+    assert fm.reachable.shape == steel_map.Q.shape and fm.checked.all()
+    np.testing.assert_array_equal(np.isnan(fm.Q_feasible), ~fm.checked)
+    np.testing.assert_allclose(fm.Q_feasible[fm.feasible], steel_map.Q[fm.feasible])
+    assert np.all(fm.Q_feasible[~fm.feasible] == 0)
+    assert all(r for r in fm.reasons[~fm.feasible])
+    s = fm.summary()
+    assert s["checked"] == steel_map.Q.size and s["feasible"] == int(fm.feasible.sum())
+    # One candidate by hand: same verdict as the map.
+    idx = (1, 1, 0)
+    import fracgrasp as fg
+
+    site = steel_map.sites[idx[0]]
+    g = site.world_grasp(0.2, steel_map.azimuths_rad[idx[1]], 0.0)
+    task = steel_map.tasks[steel_map.binding[idx]]
+    w = fg.contact_forces(g, task, components="moment").wrench
+    pose = robots.candidate_grasp_pose(site, steel_map.azimuths_rad[idx[1]], 0.0)
+    name = steel_map.task_names[steel_map.binding[idx]]
+    single = robots.arm_feasibility(lwr, pose, origin, w, *motions[name], opening=0.003, n_steps=3)
+    assert (single.reachable, single.torque_ok, single.motion_ok) == (fm.reachable[idx], fm.torque_ok[idx], fm.motion_ok[idx])
+    assert single.max_torque_ratio == pytest.approx(fm.max_torque_ratio[idx], rel=1e-6)

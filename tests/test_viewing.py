@@ -34,14 +34,17 @@ def _scene(lwr, tmp_path, with_robot: bool, animate: bool = False):
     with viewing.meshcat_session() as vis:
         viewing.set_camera(vis, [1.4, -1.2, 1.0])
         if with_robot:
-            scene = viewing.RobotScene(vis, lwr)
             q = robots.neutral_configuration(lwr, 0.01, ready=True)
-            scene.show(q)
-            viewing.add_beam(vis, pin.SE3(np.eye(3), np.array([0.7, 0.0, 0.3])), 0.1, radius=0.003)
-            viewing.add_arrows(vis, robots.contact_positions(lwr, q), np.array([[-10.0, 0, 0], [10.0, 0, 0]]))
+            origin = pin.SE3(np.eye(3), np.array([0.7, 0.0, 0.3]))
+            scene = viewing.setup_scene(
+                vis, lwr, q, origin, {"kind": "beam", "length": 0.1, "radius": 0.003},
+                contact_forces=np.array([[-10.0, 0, 0], [10.0, 0, 0]]), force_scale=0.01,
+                quality_points=np.array([[0.003, 0.0, 0.002], [-0.003, 0.0, 0.004]]), quality_values=np.array([0.2, 1.0]),
+            )
+            assert set(scene.object_nodes) == {"object/beam"}
             if animate:
                 qs = [q + np.r_[np.full(7, a), 0, 0] for a in np.linspace(0, 0.3, 4)]
-                scene.animate(qs)
+                viewing.animate_failure(scene, qs, np.linspace(0, 0.2, 4), np.array([0.0, 1.0, 0.0]), origin)
         path = viewing.export_html(vis, tmp_path / ("robot.html" if with_robot else "empty.html"))
     return path
 
@@ -85,3 +88,13 @@ def test_arrow_transform_points_along_the_vector():
         np.testing.assert_allclose(y, v / np.linalg.norm(v), atol=1e-12)
         np.testing.assert_allclose(T[:3, 3], 0.25 * v / np.linalg.norm(v), atol=1e-12)
         np.testing.assert_allclose(T[:3, :3].T @ T[:3, :3], np.eye(3), atol=1e-12)
+
+
+def test_tomato_scene_exports(tmp_path):
+    with viewing.meshcat_session() as vis:
+        nodes = viewing.add_tomato(vis, pin.SE3(np.eye(3), np.array([0.6, 0.0, 0.5])), 0.035, 0.0015, 0.01)
+        assert set(nodes) == {"object/tomato/stem", "object/tomato/fruit"}
+        # The fruit hangs below O by the stem length plus its radius.
+        assert nodes["object/tomato/fruit"][2, 3] == pytest.approx(0.5 - 0.045)
+        html = viewing.export_html(vis, tmp_path / "tomato.html").read_text()
+    assert html.count("set_object") >= 3
