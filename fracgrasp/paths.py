@@ -10,6 +10,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from .config import QUICK
+
 ROOT: Path = Path(__file__).resolve().parent.parent
 """Repository root (holds ``notebooks/``, ``data/``, ``figures/``)."""
 
@@ -19,14 +21,19 @@ DATA: Path = ROOT / "data"
 ROBOTS: Path = DATA / "robots"
 """URDF files written by this project."""
 
-FIGURES: Path = ROOT / "figures"
-"""Figure files, named after the paper figure they reproduce."""
+BUILD: Path = ROOT / "build"
+"""Executed notebooks and other generated artefacts (ignored by git)."""
+
+FIGURES: Path = BUILD / "figures-quick" if QUICK else ROOT / "figures"
+"""Figure files, named after the paper figure they reproduce.
+
+Under the small-work switch (``FRACGRASP_QUICK=1``, as in ``make test``) the
+coarse figures go to ``build/figures-quick`` instead, so a test run never
+overwrites the committed full-size figures in ``figures/``.
+"""
 
 NOTEBOOKS: Path = ROOT / "notebooks"
 """Numbered notebooks, in reading order."""
-
-BUILD: Path = ROOT / "build"
-"""Executed notebooks and other generated artefacts (ignored by git)."""
 
 
 def figure_path(name: str) -> Path:
