@@ -37,9 +37,11 @@ test: $(STAMP) browser
 unit: $(STAMP)
 	FRACGRASP_QUICK=1 $(PY) -m pytest tests
 
-## make reproduce: execute every numbered notebook with papermill (outputs in build/), figures in figures/.
+## make reproduce: execute every numbered notebook with papermill (outputs in build/), figures in figures/,
+## then the crop batch: one HTML report per row of data/crops.csv and reports/index.html.
 reproduce: $(STAMP)
 	$(PY) -m fracgrasp reproduce
+	$(PY) -m fracgrasp batch data/crops.csv --out reports/
 
 ## make bench: the Q-map fast path against one HiGHS LP and one cvxpy solve per candidate.
 bench: $(STAMP)

@@ -11,8 +11,8 @@ The robot models (:mod:`fracgrasp.robots`), meshcat scenes
 imported on demand, since they pull in Pinocchio, meshcat and papermill.
 """
 
-from . import paper, paths
-from .config import QUICK, work_size
+from . import paper, paths  # noqa: F401  (submodules for users: fracgrasp.paper, fracgrasp.paths)
+from .config import QUICK, work_size  # noqa: F401
 from .failure import *  # noqa: F401,F403
 from .friction import *  # noqa: F401,F403
 from .grasp import *  # noqa: F401,F403

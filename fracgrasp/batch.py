@@ -658,8 +658,8 @@ def run_batch(
     calls = [(job, str(out), str(template), code, force, retry_failed) for job in jobs]
     results: list[JobResult | None] = [None] * len(jobs)
     start = time.perf_counter()
-    where = scheduler or f"{workers} local worker(s)"
-    say(f"{len(jobs)} report(s) -> {out} via {backend} ({where if backend == 'dask' else workers})")
+    where = {"dask": scheduler or f"{workers} local worker(s)", "local": f"{workers} process(es)", "serial": "this process"}
+    say(f"{len(jobs)} report(s) -> {out} via {backend} ({where.get(backend, '')})")
 
     def on_done(i: int, res: JobResult) -> None:
         results[i] = res

@@ -514,7 +514,8 @@ class ExperimentTrace:
     true_moment : numpy.ndarray
         The reaction model's moment at each step (N·m) -- not part of a log.
     status : tuple of str
-        Contact-force status at each step ('ok', 'limit', 'slip').
+        Contact-force status at each step ('ok', 'limit', 'slip'); one more
+        than the logged rows when the last step slipped.
     slipped : bool
         Whether the grasp failed to hold the reaction at some step (the run stops there).
     reason : str
@@ -633,20 +634,22 @@ def run_failure_experiment(
         if cf.status != "ok":
             slipped = True
             reason = f"grasp cannot hold the reaction at {math.degrees(phi):.3g} deg (M = {M:.4g} N·m): {cf.status}: {cf.reason}"
-            true_m.append(M)
-            rows.append(_row(k, dt, phi, phase, np.full((n_c, 3), np.nan), None, cf.status))
-            break
+            break  # no forces to log: the step that slips ends the trace (its status is kept)
         f_local = cf.forces_local + (rng.normal(0.0, noise_N, (n_c, 3)) if noise_N > 0 else 0.0)
         ft = tau = None
         if arm is not None:
             q, ft, tau, ratio, ok = arm.follow(phi, cf.wrench)
             if not ok:
-                reason = f"the arm cannot follow the motion at {math.degrees(phi):.3g} deg: {q}"
+                reason = f"the arm cannot follow the motion at {math.degrees(phi):.3g} deg: {arm.last_reason}"
                 break
             qs.append(q)
             ratios.append(ratio)
         true_m.append(M)
-        rows.append(_row(k, dt, phi, phase, f_local, (ft, tau), cf.status))
+        row = _row(k, dt, phi, phase, f_local, (ft, tau), cf.status)
+        if cf.actuator_torques is not None:
+            for j, t_a in enumerate(np.atleast_1d(cf.actuator_torques), start=1):
+                row[f"actuator{j}_effort"] = float(t_a)
+        rows.append(row)
         # Controller: decide the next motion from the trace.
         if k == 1 and phi > 0:
             k0 = M / phi
@@ -747,17 +750,17 @@ class _ArmFollower:
         self.seed = seed
         self.q = None
         self.opening = opening
+        self.last_reason = ""
 
     def follow(self, phi, wrench_object):
-        import pinocchio as pin
-
         r, robot = self.r, self.robot
         motion = r.rotation_about_point(self.axis_world, phi, self.O.translation)
         target = motion * self.target0
         q0 = self.q if self.q is not None else r.neutral_configuration(robot, self.opening, ready=True)
         ik = r.solve_ik(robot, target, q0=q0, seed=self.seed, restarts=1 if self.q is not None else 8)
         if not ik.success:
-            return ik.reason, None, None, np.nan, False
+            self.last_reason = ik.reason
+            return None, None, None, np.nan, False
         self.q = ik.q
         # Hand wrench at O: object frame -> world, turned with the grasped part.
         R = motion.rotation @ self.O.rotation
@@ -771,7 +774,6 @@ class _ArmFollower:
             S = r.frame_placement(robot, ik.q, robot.ft_frame)
             w_s = r.wrench_about_point(-w_world, self.O.translation, S.translation)
             ft = np.concatenate([S.rotation.T @ w_s[:3], S.rotation.T @ w_s[3:]])
-        del pin
         return ik.q, ft, tau, ratio, True
 
 
@@ -847,7 +849,6 @@ def paper_experiment(name: str, *, robot=None, seed: int = 0, steps: int = 150, 
         # Object frame: x away from the robot, z up; the gripper approaches along +x.
         pos = EXPERIMENT_OBJECT_POSITION if object_position is None else object_position
         placement = pin.SE3(np.eye(3), np.asarray(pos, dtype=float))
-        p1, p2 = (np.array(c_.position) for c_ in grasp.contacts)
         # Closing line along the object's x would point the fingers at the robot;
         # turn the grasp so the fingers close along y and approach along x.
         Rz = pin.AngleAxis(math.pi / 2, np.array([0.0, 0.0, 1.0])).toRotationMatrix()
@@ -855,6 +856,12 @@ def paper_experiment(name: str, *, robot=None, seed: int = 0, steps: int = 150, 
         axis = tuple(Rz @ np.asarray(axis))
         p1, p2 = (np.array(c_.position) for c_ in grasp.contacts)
         g_pose = rb.grasp_frame_from_contacts(p1, p2, np.array([1.0, 0.0, 0.0]))
+        # The hand Jacobian from the robot model at the grasp (world axes, turned
+        # into the object's): the grasp then reports the gripper's actuator effort.
+        ik = rb.solve_ik(robot, placement * g_pose, q0=rb.neutral_configuration(robot, half, ready=True), seed=seed)
+        if ik.success:
+            J = np.kron(np.eye(2), placement.rotation.T) @ rb.hand_jacobian(robot, ik.q, reference="world")
+            grasp = grasp.with_limits(jacobian=J, transmission=robot.transmission)
         kwargs.update(robot=robot, object_placement=placement, grasp_in_object=g_pose, opening=half)
     kwargs.update(overrides)
     return run_failure_experiment(reaction, grasp, axis, **kwargs)
@@ -885,6 +892,8 @@ def write_failure_log(path, trace: ExperimentTrace, float_format: str = "%.7g") 
     ``ft_tz_Nm``          N m
     ``tau_a1_Nm`` ..      N m    arm joint torques (optional)
     ``grasp_status``      --     ``ok`` | ``limit`` | ``slip`` (optional)
+    ``actuator{j}_effort`` N     gripper actuator effort ``t = T^T J^T f``, eq. (12)-(13)
+                          or N m (optional; N for the prismatic CRS-like fingers)
     ====================  =====  ==============================================
     """
     path = Path(path)

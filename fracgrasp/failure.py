@@ -36,7 +36,7 @@ import numpy as np
 from scipy.optimize import brentq, minimize_scalar
 
 from . import paper
-from .materials import Material
+from .materials import Material, _positive
 from .sections import paper_section
 
 __all__ = [
@@ -316,13 +316,7 @@ def _torsion_J(section, stiffness_section: str) -> float:
 
 
 def _positive_length(length) -> float:
-    try:
-        x = float(length)
-    except (TypeError, ValueError):
-        raise ValueError(f"length must be a number, got {length!r}") from None
-    if not math.isfinite(x) or x <= 0.0:
-        raise ValueError(f"length must be a positive finite length (m), got {length!r}")
-    return x
+    return _positive("length", length, what="length (m)")
 
 
 def bending_stiffness(material: Material, section, length: float, stiffness_section: str = "virtual") -> float:

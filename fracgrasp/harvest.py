@@ -72,6 +72,8 @@ class FrictionEstimate:
         over-claims friction when it does not).
     scale : float
         The ``friction_scale`` applied to M.
+    samples : tuple of ndarray or None
+        ``(direction_rad, mu)`` of each steady slide segment of the logs (unscaled), for plots.
     """
 
     model: object
@@ -79,6 +81,7 @@ class FrictionEstimate:
     fit: object | None
     convexity: object
     scale: float
+    samples: tuple | None = None
 
     def intervals(self) -> dict[str, tuple[float, float]] | None:
         """95 % intervals of (mxx, mxy, myy), scaled like the model; None when given."""
@@ -92,9 +95,10 @@ def friction_estimate(p: CropParameters) -> FrictionEstimate:
     """The friction model of a crop: fitted from ``p.friction_log`` or from the coefficients."""
     from .friction import AnisotropicFriction
 
-    fit = None
+    fit = samples = None
     if p.friction_log is not None:
-        fit = _fit_log(p.friction_log)
+        fit, table = _fit_log(p.friction_log, with_table=True)
+        samples = (np.radians(table["direction_deg"].to_numpy()), table["mu"].to_numpy())
         base = fit.friction
         source = "log"
     else:
@@ -102,10 +106,10 @@ def friction_estimate(p: CropParameters) -> FrictionEstimate:
         source = "coefficients"
     s = p.friction_scale
     model = AnisotropicFriction(base.mxx * s, base.mxy * s, base.myy * s)
-    return FrictionEstimate(model, source, fit, model.convexity(), s)
+    return FrictionEstimate(model, source, fit, model.convexity(), s, samples)
 
 
-def _fit_log(files):
+def _fit_log(files, with_table: bool = False):
     """Load rig logs (:mod:`fracgrasp.riglogs`), reduce their steady slides and fit eq. (10).
 
     One point per slide segment (:func:`fracgrasp.riglogs.sliding_table`), as in
@@ -115,11 +119,12 @@ def _fit_log(files):
     from .riglogs import load_rig_logs, sliding_table
 
     table = sliding_table(load_rig_logs(list(files)))
-    return fit_friction(
+    fit = fit_friction(
         np.radians(table["direction_deg"].to_numpy()),
         table["normal_N"].to_numpy(),
         table["tangential_N"].to_numpy(),
     )
+    return (fit, table) if with_table else fit
 
 
 # -- the failure task ----------------------------------------------------------
@@ -472,12 +477,18 @@ def plot_friction(ax, plan: HarvestPlan, n_sides: int | None = None):
         g = np.vstack([g, g[:1]])
         kind = "conservative" if conservative else "paper's"
         ax.plot(g[:, 0], g[:, 1], style, marker=".", label=f"{kind} {n_sides}-sided pyramid")
+    if plan.friction.samples is not None:
+        d, mu = plan.friction.samples
+        # the model is symmetric under u -> -u: show each measured point on both sides
+        for sign in (1.0, -1.0):
+            ax.plot(sign * mu * np.cos(d), sign * mu * np.sin(d), "o", color="tab:red", ms=5,
+                    label="rig-log slides (unscaled)" if sign > 0 else None)
     ax.set_aspect("equal")
     ax.axhline(0, color="0.8", lw=0.5)
     ax.axvline(0, color="0.8", lw=0.5)
     ax.set_xlabel("tangential / normal force along x")
     ax.set_ylabel("along y")
-    ax.legend(fontsize=8, loc="lower right")
+    ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.15), ncol=2)
     return ax
 
 

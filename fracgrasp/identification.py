@@ -11,7 +11,7 @@ directions modulo 180 deg count, and three distinct ones are needed: a quadratic
 form in ``u`` has three degrees of freedom.
 
 :func:`fit_friction` returns a :class:`FrictionFit` (the model plus residuals,
-R^2, standard errors, t-intervals, optional bootstrap intervals, which
+R^2, standard errors, t-intervals, optional bootstrap-t intervals, which
 estimator and whether the positive-definite constraint was active);
 :func:`validate_friction` compares a fit's predictions with held-out data, as
 the paper's Fig. 8(d)-(f) does at a new direction and doubled normal force.
@@ -58,7 +58,11 @@ any physical friction coefficient (~0.1).
 HUBER_C: float = 1.345
 """Huber tuning constant (in robust standard deviations): 95 % efficiency under Gaussian noise."""
 
+MAD_TO_SD: float = 1.4826
+"""Median absolute deviation to standard deviation for Gaussian noise (``1 / Phi^-1(3/4)``)."""
+
 _IRLS_MAX_ITER = 100
+"""Iteration cap of the Huber IRLS (it converges in ~10-20 on rig data)."""
 
 
 def distinct_directions(directions_rad, tol_rad: float = DIRECTION_TOL_RAD) -> np.ndarray:
@@ -110,7 +114,8 @@ class FrictionFit:
     intervals : ndarray, shape (3, 2)
         Student-t intervals at ``confidence`` with ``dof`` degrees of freedom.
     bootstrap_intervals : ndarray, shape (3, 2), or None
-        Percentile intervals from a bootstrap stratified by direction.
+        Studentized residual-bootstrap (bootstrap-t) intervals of the free fit:
+        they do not assume Gaussian noise and keep their level with few samples.
     confidence : float
         Level of both intervals.
     residuals : ndarray
@@ -286,7 +291,7 @@ def _huber_irls(x, y, w0, c):
     rw = np.ones_like(y)
     for _ in range(_IRLS_MAX_ITER):
         r = (y - x @ beta) * np.sqrt(w0)
-        scale = 1.4826 * np.median(np.abs(r - np.median(r)))
+        scale = MAD_TO_SD * np.median(np.abs(r - np.median(r)))
         if scale <= 0:
             break
         z = np.abs(r) / scale
@@ -297,6 +302,67 @@ def _huber_irls(x, y, w0, c):
             break
         beta = new
     return beta, rw
+
+
+def _estimate(x, y, w0, robust: bool, c: float):
+    """``(beta, robust_weights)``: weighted least squares, or Huber IRLS when ``robust``."""
+    if robust:
+        return _huber_irls(x, y, w0, c)
+    return _wls(x, y, w0), np.ones_like(y)
+
+
+def _scale_and_covariance(x, y, w, beta):
+    """``(sigma, sigma^2 (X^T W X)^-1)``: residual scale of the weighted model and the parameter covariance."""
+    dof = y.size - x.shape[1]
+    if dof <= 0:
+        return math.nan, np.full((x.shape[1], x.shape[1]), np.nan)
+    r = (y - x @ beta) * np.sqrt(w)
+    sigma = math.sqrt(float(r @ r) / dof)
+    return sigma, sigma**2 * np.linalg.inv(x.T @ (x * w[:, None]))
+
+
+def _bootstrap_t_intervals(x, y, w0, beta, se, robust, c, n_boot, rng, confidence):
+    """Studentized residual bootstrap (bootstrap-t) intervals of ``beta``.
+
+    Resamples the leverage-adjusted, centred weighted residuals
+    ``e_i = r_i / sqrt(1 - h_ii)`` of *all* samples (Davison & Hinkley 1997,
+    alg. 6.3), refits, and uses the quantiles of ``T* = (beta* - beta) / se*``:
+    ``[beta - q_(1-a/2) se, beta - q_(a/2) se]``.  Studentizing makes ``T*`` a
+    near-pivot, so the interval keeps its level with a handful of samples (nine
+    segment means give ``t_6``-like tails), which percentile intervals of a few
+    points per direction do not: they are too narrow by about ``z / t_dof``
+    and further by the ``(n - 3) / n`` shrinkage of resampled residuals.
+    Residuals are taken with the prior weights ``w0`` (for a Huber fit the
+    estimator itself, refitted on each resample, down-weights the outliers).
+    """
+    sw = np.sqrt(w0)
+    xw = x * sw[:, None]
+    xtx_inv = np.linalg.inv(xw.T @ xw)
+    h = np.einsum("ij,jk,ik->i", xw, xtx_inv, xw)
+    r = (y - x @ beta) * sw
+    e = np.where(h < 1 - 1e-9, r / np.sqrt(np.clip(1 - h, 1e-300, None)), 0.0)
+    e = e - e.mean()
+    dof = y.size - x.shape[1]
+    idx = rng.integers(0, y.size, size=(n_boot, y.size))
+    y_star_w = (xw @ beta)[None, :] + e[idx]  # weighted responses of every resample
+    if robust:
+        t_star = np.empty((n_boot, x.shape[1]))
+        for b in range(n_boot):
+            y_b = y_star_w[b] / sw
+            beta_b, rw_b = _huber_irls(x, y_b, w0, c)
+            _, cov_b = _scale_and_covariance(x, y_b, w0 * rw_b, beta_b)
+            t_star[b] = (beta_b - beta) / np.sqrt(np.diag(cov_b))
+    else:  # one batched solve for all resamples
+        beta_star = y_star_w @ (xw @ xtx_inv)
+        resid = y_star_w - beta_star @ xw.T
+        s2 = np.einsum("ij,ij->i", resid, resid) / dof
+        se_star = np.sqrt(s2[:, None] * np.diag(xtx_inv)[None, :])
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t_star = (beta_star - beta) / se_star
+    t_star = t_star[np.all(np.isfinite(t_star), axis=1)]
+    alpha = 0.5 * (1.0 - confidence)
+    q_lo, q_hi = np.quantile(t_star, [alpha, 1.0 - alpha], axis=0)
+    return np.column_stack([beta - q_hi * se, beta - q_lo * se])
 
 
 def _pd_constrained(x, y, w, floor):
@@ -367,8 +433,9 @@ def fit_friction(
     confidence : float
         Level of the t- and bootstrap intervals.
     n_bootstrap : int
-        Bootstrap resamples (0 for none).  Samples are resampled with replacement
-        within each direction, so that every resample can be fitted.
+        Bootstrap resamples (0 for none): a studentized residual bootstrap over
+        all samples (leverage-adjusted residuals, every resample keeps the design,
+        so it can always be fitted).  A few hundred resamples suffice for 95 %.
     seed : int or None
         Seed of the bootstrap's ``numpy`` Generator.
     direction_tol_rad : float
@@ -404,18 +471,10 @@ def fit_friction(
     x = _design(phi, fn)
     w0 = 1.0 / fn**2 if weighting == "relative" else np.ones_like(fn)
 
-    def estimate(xs, ys, ws):
-        if robust:
-            return _huber_irls(xs, ys, ws, huber_c)
-        return _wls(xs, ys, ws), np.ones_like(ys)
-
-    beta, rw = estimate(x, ft, w0)
+    beta, rw = _estimate(x, ft, w0, robust, huber_c)
     w = w0 * rw
     dof = phi.size - 3
-    resid_w = (ft - x @ beta) * np.sqrt(w)
-    sigma = math.sqrt(float(resid_w @ resid_w) / dof) if dof > 0 else math.nan
-    xtwx = x.T @ (x * w[:, None])
-    cov = sigma**2 * np.linalg.inv(xtwx) if dof > 0 else np.full((3, 3), np.nan)
+    sigma, cov = _scale_and_covariance(x, ft, w, beta)
     se = np.sqrt(np.diag(cov))
 
     from scipy import stats
@@ -437,14 +496,10 @@ def fit_friction(
 
     boot = None
     if n_bootstrap > 0:
-        rng = np.random.default_rng(seed)
-        groups = [np.flatnonzero(g == _group_index(phi, centres)) for g in range(centres.size)]
-        draws = np.empty((n_bootstrap, 3))
-        for b in range(n_bootstrap):
-            idx = np.concatenate([rng.choice(g, size=g.size, replace=True) for g in groups])
-            draws[b], _ = estimate(x[idx], ft[idx], w0[idx])
-        alpha = 0.5 * (1.0 - confidence)
-        boot = np.quantile(draws, [alpha, 1.0 - alpha], axis=0).T
+        if dof < 1:
+            raise ValueError(f"n_bootstrap needs at least 4 samples (3 coefficients + 1), got {phi.size}")
+        boot = _bootstrap_t_intervals(x, ft, w0, free, se, robust, huber_c, n_bootstrap,
+                                      np.random.default_rng(seed), confidence)
 
     resid = ft - x @ beta
     ybar = np.sum(w * ft) / np.sum(w)

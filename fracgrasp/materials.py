@@ -39,8 +39,13 @@ MATERIALS_CSV = "materials.csv"
 """File name of Table 1 in :data:`fracgrasp.paths.DATA`."""
 
 
-def _positive(field: str, value, *, optional: bool = False) -> float | None:
-    """``value`` as a float, or a ValueError naming ``field`` and ``value``."""
+def _positive(field: str, value, *, optional: bool = False, what: str = "number") -> float | None:
+    """``value`` as a positive finite float, or a ValueError naming ``field`` and ``value``.
+
+    The one validator of positive quantities for the failure-task modules
+    (materials, sections, failure, planner); ``what`` names the kind of value in
+    the message (e.g. ``"length (m)"``).
+    """
     if value is None:
         if optional:
             return None
@@ -50,7 +55,7 @@ def _positive(field: str, value, *, optional: bool = False) -> float | None:
     except (TypeError, ValueError):
         raise ValueError(f"{field} must be a number, got {value!r}") from None
     if not math.isfinite(x) or x <= 0.0:
-        raise ValueError(f"{field} must be a positive finite number, got {value!r}")
+        raise ValueError(f"{field} must be a positive finite {what}, got {value!r}")
     return x
 
 

@@ -44,6 +44,7 @@ import numpy as np
 
 from .friction import AnisotropicFriction, as_friction
 from .grasp import Contact, Grasp
+from .materials import _positive
 from .quality import fast_max_wrench, force_program, max_wrench, max_wrench_cvxpy
 from .wrench_space import components_rows, force_closure, wrench_scaling
 
@@ -103,13 +104,6 @@ class GraspSite:
         """The candidate grasp in O's coordinates."""
         R, t = self.placement(azimuth_rad)
         return self.canonical_grasp(friction, roll_rad, **grasp_kwargs).moved(R, t)
-
-
-def _positive(name: str, value) -> float:
-    v = float(value)
-    if not (math.isfinite(v) and v > 0):
-        raise ValueError(f"{name} must be positive and finite, got {value!r}")
-    return v
 
 
 def _axis_site(part: str, distance: float, z: float, half_width: float, offset: float = 0.0) -> GraspSite:
@@ -362,6 +356,44 @@ class QualityMap:
             data[f"ratio_{name}"] = self.ratios[i, j, k, t]
             data[f"normal_force_{name}_N"] = self.normal_force_needed[i, j, k, t]
         return pd.DataFrame(data)
+
+    def task_summary(self, task: str, parts=None) -> dict:
+        """Best ratio of one task and how much the gripper roll (the friction axes) changes it there.
+
+        Parameters
+        ----------
+        task : str
+            A task name.
+        parts : sequence of str, optional
+            Restrict to sites on these parts (``'beam'``, ``'stem'``, ``'body'``).
+
+        Returns
+        -------
+        dict
+            ``ratio`` (best ``||w*|| / ||w_y||``), ``index`` (site, azimuth, roll), ``part``,
+            ``parameter``, ``azimuth_rad``, ``roll_rad``, ``roll_min`` / ``roll_max`` (the ratio
+            over every roll at that site and azimuth), ``roll_change`` (``1 - min / max``) and
+            ``by_site`` (best ratio of each site over azimuth and roll, NaN outside ``parts``).
+        """
+        if task not in self.task_names:
+            raise ValueError(f"task must be one of {self.task_names}, got {task!r}")
+        r = self.ratios[..., self.task_names.index(task)].copy()
+        if parts is not None:
+            keep = np.array([s.part in tuple(parts) for s in self.sites])
+            if not keep.any():
+                raise ValueError(f"parts must name parts of the map's sites, got {parts!r}")
+            r[~keep] = np.nan
+        idx = np.unravel_index(int(np.nanargmax(r)), r.shape)
+        over_roll = r[idx[0], idx[1]]
+        site = self.sites[idx[0]]
+        lo, hi = float(np.min(over_roll)), float(np.max(over_roll))
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)  # sites outside ``parts`` are all NaN
+            by_site = np.nanmax(r, axis=(1, 2))
+        return {"ratio": float(r[idx]), "index": tuple(int(x) for x in idx), "part": site.part,
+                "parameter": site.parameter, "azimuth_rad": float(self.azimuths_rad[idx[1]]),
+                "roll_rad": float(self.rolls_rad[idx[2]]), "roll_min": lo, "roll_max": hi,
+                "roll_change": 1.0 - lo / hi if hi > 0 else 0.0, "by_site": by_site}
 
     def recommend(self, bruise_limit: float | None = None, strategies=None) -> Recommendation:
         """Best grasp and strategy: each task is taken as an alternative way to fail the object.

@@ -75,6 +75,7 @@ __all__ = [
     "RigLog",
     "RigLogError",
     "SlidingSamples",
+    "contact_forces",
     "extract_sliding",
     "load_rig_log",
     "load_rig_logs",
@@ -113,6 +114,10 @@ STICK_SETTLE_S: float = 0.1
 The simulated rig's slip oscillation decays within ~50 ms; a real rig's
 settle time should be checked on its traces (``skip_s`` overrides).
 """
+
+
+FRAME_ORTHOGONALITY_TOL: float = 1e-6
+"""Largest ``|n . t_x|`` of the header's unit contact axes (a typed 6-digit vector is orthogonal to ~1e-6)."""
 
 
 class RigLogError(ValueError):
@@ -235,7 +240,7 @@ def _vector(path, meta, key, default) -> np.ndarray:
 def _contact_frame(path, meta) -> np.ndarray:
     n = _vector(path, meta, "contact_normal_ft", "0 0 1")
     tx = _vector(path, meta, "contact_tangent_x_ft", "1 0 0")
-    if abs(float(n @ tx)) > 1e-6:
+    if abs(float(n @ tx)) > FRAME_ORTHOGONALITY_TOL:
         raise RigLogError(path, f"metadata contact_tangent_x_ft {tx.tolist()} is not perpendicular to contact_normal_ft {n.tolist()}")
     return np.vstack([tx, np.cross(n, tx), n])
 
@@ -365,6 +370,30 @@ def _segments(mask: np.ndarray) -> list[tuple[int, int]]:
     return list(zip(np.flatnonzero(edges == 1), np.flatnonzero(edges == -1), strict=True))
 
 
+def contact_forces(log: RigLog, *, remove_bias: bool = True) -> np.ndarray:
+    """The wrist F/T force of every sample in the contact frame, shape ``(n, 3)`` (N).
+
+    Columns: tangent x, tangent y, inward normal (the frame of the log header).
+    With ``remove_bias`` the mean reading of the ``free`` (pre-contact) phase is
+    subtracted first.  The force is that of the object on the finger: friction
+    opposes the sliding direction and the normal component is ``-f_n``.
+
+    Raises
+    ------
+    RigLogError
+        When the bias is to be removed and there is no ``free`` phase.
+    """
+    d = log.data
+    force = d[list(FT_FORCE_COLUMNS)].to_numpy()
+    if remove_bias:
+        free = (d["phase"] == "free").to_numpy()
+        if not free.any():
+            raise RigLogError(log.path, "no 'free' (pre-contact) samples to estimate the F/T bias from; "
+                              "pass remove_bias=False if the log is already bias-free", column="phase")
+        force = force - force[free].mean(axis=0)
+    return force @ log.contact_frame.T
+
+
 def extract_sliding(
     log: RigLog,
     *,
@@ -396,15 +425,7 @@ def extract_sliding(
     if normal_source not in ("filtered", "raw", "ft"):
         raise ValueError(f"normal_source must be 'filtered', 'raw' or 'ft', got {normal_source!r}")
     d = log.data
-    frame = log.contact_frame
-    force = d[list(FT_FORCE_COLUMNS)].to_numpy()
-    if remove_bias:
-        free = (d["phase"] == "free").to_numpy()
-        if not free.any():
-            raise RigLogError(log.path, "no 'free' (pre-contact) samples to estimate the F/T bias from; "
-                              "pass remove_bias=False if the log is already bias-free", column="phase")
-        force = force - force[free].mean(axis=0)
-    local = force @ frame.T  # (tangent x, tangent y, normal) components
+    local = contact_forces(log, remove_bias=remove_bias)
     ft_xy = local[:, :2]
     ft_mag = np.hypot(ft_xy[:, 0], ft_xy[:, 1])
     normal = {

@@ -11,10 +11,18 @@ and logs it at :attr:`RigParameters.log_rate_hz`:
   against a contact spring of stiffness ``k_c``; the load cell adds white noise;
   a constant-velocity Kalman filter estimates force and its rate; a PID acts on
   the filtered force (``use_kalman=False`` feeds it the raw reading instead);
-  sliding adds a surface-height disturbance.  As tuned here the loop itself
-  low-passes the load-cell noise, so without the filter it does not chatter
-  either (true-force scatter ~0.011 N both ways): the filter is in the loop
-  because the paper's rig had it, not because this simulated plant needs it.
+  sliding adds a surface-height disturbance.  This loop does **not**
+  reproduce the chattering the paper reports on hard surfaces: the gains are
+  scheduled on the contact stiffness (``K_p = bandwidth / k_c``), so the
+  load-cell noise reaches the true force through the derivative term as
+  ``k_c K_d sigma = bandwidth * T_d * sigma`` (0.02 N here, less after the
+  actuator lag), whatever ``k_c``, and the true force scatters alike with and
+  without the filter.  Fixing the gains for a soft pad and pressing a surface
+  13 times stiffer does not make a clean case either: the unfiltered loop
+  scatters more (~0.06 N) and the filtered one, with the Kalman filter's phase
+  lag inside a 13-times faster loop, oscillates (~0.25 N).  The filter is in
+  the loop because the paper's rig had it; chattering data for the robust fit
+  is made synthetically (notebook 02).
 * **sliding contact**: ground truth eq. (10) with the model of Table 2; each run
   touches a new patch (multiplicative patch-to-patch variation) and the texture
   varies along the path (AR(1)); the friction on the finger opposes the
@@ -137,6 +145,18 @@ class RigParameters:
         F/T white noise (N, N m).
     ft_bias_N, ft_torque_bias_Nm : float
         Standard deviation of the per-log F/T bias (N, N m).
+    approach_gap_m : float
+        Gap between finger and surface at the start of ``press`` (0.1 mm: the
+        finger is placed just off the surface by the arm before the trial).
+    approach_speed_m_s : float
+        Least closing speed before contact (5 mm/s), so that the approach does not
+        wait for the slow PID on a zero reading.
+    retract_speed_m_s : float
+        Retraction speed in ``release`` (20 mm/s: leaves the surface within the
+        0.1 s release phase).
+    integral_band : float
+        The I term integrates only while ``|error| < integral_band * set-point``
+        (conditional integration, no wind-up during approach and rise).
     lever_arm_m : tuple of float
         Contact point in the F/T frame (m), for the torques.
     contact_normal_ft, contact_tangent_x_ft : tuple of float
@@ -169,6 +189,10 @@ class RigParameters:
     ft_torque_noise_Nm: float = 0.0005
     ft_bias_N: float = 0.3
     ft_torque_bias_Nm: float = 0.01
+    approach_gap_m: float = 1e-4
+    approach_speed_m_s: float = 0.005
+    retract_speed_m_s: float = 0.02
+    integral_band: float = 0.1
     lever_arm_m: tuple[float, float, float] = (0.0, 0.02, 0.12)
     contact_normal_ft: tuple[float, float, float] = (0.0, 1.0, 0.0)
     contact_tangent_x_ft: tuple[float, float, float] = (0.0, 0.0, -1.0)
@@ -303,7 +327,7 @@ def simulate_run(
     texture = _ar1(rng, n, dt, p.disturbance_time_s, p.texture_cv)
     patch = 1.0 + p.patch_cv * rng.standard_normal()
 
-    x = -1e-4  # finger 0.1 mm off the surface before the press
+    x = -p.approach_gap_m  # the finger starts off the surface
     v = 0.0
     s = np.zeros(2)
     pcov = np.diag([r_lc, 1.0])
@@ -327,13 +351,13 @@ def simulate_run(
         if phase[i] in (1, 2):
             meas, rate = (s[0], s[1]) if p.use_kalman else (z, (z - raw[i - 1]) / dt if i else 0.0)
             e = normal_setpoint_N - meas
-            if abs(e) < 0.1 * normal_setpoint_N:  # conditional integration: no wind-up during approach and rise
+            if abs(e) < p.integral_band * normal_setpoint_N:  # conditional integration: no wind-up
                 integ += e * dt
             v_cmd = kp * e + ki * integ - kd * rate
             if phase[i] == 1 and x < 0:
-                v_cmd = max(v_cmd, 0.005)  # approach the surface at >= 5 mm/s
+                v_cmd = max(v_cmd, p.approach_speed_m_s)
         elif phase[i] == 3:
-            v_cmd = -0.02  # retract
+            v_cmd = -p.retract_speed_m_s
         else:
             v_cmd = 0.0
         v += (v_cmd - v) * dt / p.actuator_lag_s

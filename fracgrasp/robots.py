@@ -20,7 +20,13 @@ This module
 * computes the quasi-static joint torques ``tau = g(q) + J_e^T w`` needed to
   apply a failure wrench and checks them against the torque limits, and
 * checks the failure motion (a rotation about the failure point ``O``) along its
-  path against the joint limits and the motion limits Δ and Θ (eq. 9).
+  path against the joint limits and the motion limits Δ and Θ (eq. 9), one
+  candidate (:func:`arm_feasibility`) or a whole planner map
+  (:func:`map_feasibility`).
+
+``fracgrasp.Grasp`` takes the hand Jacobian in world axes
+(``hand_jacobian(..., reference="world")``); the printed §V.A matrix is the
+one in contact frames (``reference="contact"``).
 
 SI units throughout: m, rad, N, N·m.  Contact frames have their **x axis along
 the inward contact normal** (the load-cell sensing axis, the direction in which
@@ -44,7 +50,21 @@ __all__ = [
     "LWR_EFFORT_LIMITS_NM",
     "LWR_LINK_MASSES_KG",
     "LWR_URDF_NAME",
+    "LWR_VELOCITY_LIMITS_DEG_S",
+    "LWR_LINK_RADIUS_M",
+    "ATI_RADIUS_M",
+    "ATI_HEIGHT_M",
+    "ATI_MASS_KG",
+    "CRS_BODY_SIZE_M",
+    "CRS_BODY_MASS_KG",
+    "CRS_FINGER_LENGTH_M",
+    "CRS_FINGER_MASS_KG",
     "CRS_FINGER_STROKE_M",
+    "CRS_LOAD_CELL_M",
+    "CRS_PAD_M",
+    "PANDA_PAD_OFFSET_M",
+    "IK_POSITION_TOL_M",
+    "IK_ROTATION_TOL_RAD",
     "RobotModel",
     "IKResult",
     "ArmFeasibility",
@@ -86,7 +106,7 @@ LWR_EFFORT_LIMITS_NM = (176.0, 176.0, 100.0, 100.0, 100.0, 38.0, 38.0)
 """Joint torque limits of A1..A7 (KUKA LWR IV), N·m."""
 
 LWR_VELOCITY_LIMITS_DEG_S = (110.0, 110.0, 128.0, 128.0, 204.0, 184.0, 184.0)
-"""Joint velocity limits (KUKA LWR 4+ data sheet values), deg/s; only written to the URDF."""
+"""Joint velocity limits as commonly quoted for the LWR 4+, deg/s; only written to the URDF (unused here)."""
 
 LWR_LINK_MASSES_KG = (2.0, 2.7, 2.7, 2.7, 2.7, 1.7, 1.2, 0.3)
 """Masses of link0 (base) .. link7.
@@ -105,18 +125,24 @@ _ARM_AXES = ((0, 0, 1), (0, 1, 0), (0, 0, 1), (0, -1, 0), (0, 0, 1), (0, 1, 0), 
 _ARM_JOINT_Z = (0.1105, 0.2, 0.2, 0.2, 0.2, 0.19, 0.058)
 _FLANGE_Z = 0.020
 
-# ATI 6-axis F/T sensor ("Gamma" size: 75.4 mm diameter, 33.3 mm high, 0.255 kg).
+# The paper does not name the ATI model; these are the size of an ATI Gamma
+# (75.4 mm diameter, 33.3 mm high, 0.255 kg), used for the visual and the mass.
 ATI_RADIUS_M = 0.0377
+"""F/T sensor radius, m."""
 ATI_HEIGHT_M = 0.0333
+"""F/T sensor height, m (the measurement frame is on its tool face)."""
 ATI_MASS_KG = 0.255
+"""F/T sensor mass, kg."""
 
 # CRS-like planar under-actuated gripper.
 CRS_BODY_SIZE_M = (0.12, 0.06, 0.07)
 """Gripper housing (x = closing axis, y, z = approach), m."""
 CRS_BODY_MASS_KG = 0.9
+"""Gripper housing and motor, kg (a plausible value; the paper gives none)."""
 CRS_FINGER_LENGTH_M = 0.08
 """Finger fixture length along the approach axis, from the housing face to the pad centre."""
 CRS_FINGER_MASS_KG = 0.12
+"""Each finger fixture with its load cell and pad, kg (plausible value)."""
 CRS_FINGER_STROKE_M = 0.05
 """Travel of each finger from closed (pads touching) to fully open; gap = 2 × opening."""
 CRS_LOAD_CELL_M = 0.010
@@ -456,7 +482,7 @@ def load_lwr(urdf_path: str | Path | None = None) -> RobotModel:
 
     path = Path(urdf_path) if urdf_path is not None else lwr_urdf_path()
     if not path.exists():
-        write_lwr_urdf(path)
+        raise FileNotFoundError(f"urdf_path: {path} does not exist; write it with fracgrasp.robots.write_lwr_urdf()")
     text = path.read_text()
     model, collision, visual = pin.buildModelsFromUrdf(str(path), package_dirs=[str(path.parent)])
     fingers = ("crs_finger_left_joint", "crs_finger_right_joint")

@@ -35,6 +35,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .materials import _positive, paper_geometry
+
 __all__ = [
     "CircularSection",
     "SquareSection",
@@ -49,13 +51,7 @@ _SERIES_TERMS = 101
 
 
 def _length(field: str, value) -> float:
-    try:
-        x = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{field} must be a number, got {value!r}") from None
-    if not math.isfinite(x) or x <= 0.0:
-        raise ValueError(f"{field} must be a positive finite length (m), got {value!r}")
-    return x
+    return _positive(field, value, what="length (m)")
 
 
 class _Section:
@@ -479,8 +475,6 @@ def paper_sections() -> dict:
     >>> s["steel"], s["wood"], s["tomato"]
     (CircularSection(radius=0.003), SquareSection(side=0.007), CircularSection(radius=0.0015))
     """
-    from .materials import paper_geometry
-
     g = paper_geometry()
     return {
         "steel": CircularSection(g["steel"]["radius"]),

@@ -173,15 +173,17 @@ def test_a_grasp_that_cannot_twist_about_its_closing_line_is_reported_as_slippin
     tr = X.run_failure_experiment(X.PedicelTorsion(0.27e9, 30e6, 0.0015, 0.01), grasp, (0, 0, 1.0), step=0.01)
     assert tr.slipped and "slip" in tr.status
     assert "cannot hold" in tr.reason
-    assert len(tr.data) == 2  # the first step (zero moment) holds, the second slips
+    # The first step (zero moment) holds and is logged; the second slips and ends the trace.
+    assert tr.status == ("ok", "slip") and len(tr.data) == 1
 
 
 def test_force_limit_makes_the_grasp_slip_when_the_reaction_grows():
     tr = X.paper_experiment("tomato", max_normal_force=3.0)
     assert tr.slipped and tr.status[-1] == "limit"
     # It held while the least squeeze was below the limit.
-    fn = tr.data[["contact1_fn_N", "contact2_fn_N"]].to_numpy()[:-1]
-    assert np.nanmax(fn) <= 3.0 + 1e-6
+    fn = tr.data[["contact1_fn_N", "contact2_fn_N"]].to_numpy()
+    assert len(fn) == len(tr.status) - 1 and np.max(fn) <= 3.0 + 1e-6
+    assert "normal-force" in tr.reason or "limit" in tr.reason
 
 
 def test_logged_forces_reproduce_the_reaction_moment(wood_trace):
@@ -211,6 +213,10 @@ def test_wrist_reading_balances_the_contact_moment():
         # The sensor feels the object's reaction: minus the hand's moment.
         assert float(w_O[3:] @ (R @ axis_obj)) == pytest.approx(-M_log[k], rel=1e-5, abs=1e-6)
     assert tr.torque_ratio.max() < 1.0
+    # The gripper's one motor: t = T^T J^T f with the Pinocchio J; for the CRS
+    # layout (J T = [x; -x] in grasp axes) it is minus the sum of the normal forces.
+    fn = log.data[["contact1_fn_N", "contact2_fn_N"]].to_numpy()
+    np.testing.assert_allclose(log.data["actuator1_effort"], -fn.sum(axis=1), atol=1e-6)
 
 
 # --- logs ----------------------------------------------------------------------------------------
@@ -262,3 +268,19 @@ def test_shipped_logs_are_simulated_and_agree_with_a_fresh_run():
         name = log.metadata["material"]
         fresh = X.analyse_failure_log(_roundtrip(X.paper_experiment(name, **X.SHIPPED_LOG_SETTINGS)))
         assert X.analyse_failure_log(log).stress == pytest.approx(fresh.stress, rel=1e-4)
+
+
+@settings(max_examples=8, deadline=None)
+@given(angle=st.floats(-math.pi, math.pi))
+def test_trace_is_invariant_to_turning_the_setup_about_the_motion_axis(angle):
+    # Rotating the whole grasp about the bending axis changes the contact
+    # frames and world forces, not the moment the trace reports.
+    import pinocchio as pin
+
+    base = fracgrasp.antipodal_grasp(0.0035, 0.25, center=(0, 0, 0.03), axis=(1.0, 0, 0), tangent=(0, 0, 1.0))
+    R = pin.AngleAxis(angle, np.array([0.0, 1.0, 0.0])).toRotationMatrix()
+    wood = X.WoodBending(8.9e9, 40e6, 0.007, 0.03, seed=3)
+    kw = dict(step=0.001, max_angle=0.02, section=fracgrasp.SquareSection(0.007))
+    a = X.run_failure_experiment(wood, base, (0, 1.0, 0), **kw)
+    b = X.run_failure_experiment(wood, base.moved(R, np.zeros(3)), (0, 1.0, 0), **kw)
+    np.testing.assert_allclose(_roundtrip(b).moment_about_axis(), _roundtrip(a).moment_about_axis(), rtol=1e-6, atol=1e-9)

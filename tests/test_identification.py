@@ -85,6 +85,36 @@ def test_prediction_intervals_cover_new_measurements():
     assert lo <= inside <= hi
 
 
+@pytest.mark.parametrize("noise", ["gaussian", "uniform"])
+def test_bootstrap_t_intervals_cover_at_the_stated_rate_with_three_segments_per_direction(noise):
+    """The rig's design: 3 directions x 3 set-points, one point per segment (9 samples, 6 dof)."""
+    rng = np.random.default_rng(20261215)
+    truth = TRUTH["tomato"]
+    truth_p = np.array([truth.mxx, truth.mxy, truth.myy])
+    theta = np.radians(np.repeat([30.0, 90.0, 120.0], 3))
+    fn = np.tile([1.0, 2.0, 3.0], 3)
+    reps, conf = 300, 0.9
+    hits = np.zeros(3)
+    for _ in range(reps):
+        e = rng.standard_normal(9) if noise == "gaussian" else rng.uniform(-math.sqrt(3), math.sqrt(3), 9)
+        ft = fn * (truth.mu(theta) + 0.01 * e)  # relative noise: the patch-to-patch scatter of the rig
+        fit = fit_friction(theta, fn, ft, weighting="relative", confidence=conf, n_bootstrap=300,
+                           seed=int(rng.integers(2**31)))
+        hits += (fit.bootstrap_intervals[:, 0] <= truth_p) & (truth_p <= fit.bootstrap_intervals[:, 1])
+    lo, hi = _binomial_band(reps, conf)
+    assert np.all((hits >= lo) & (hits <= hi)), hits / reps
+
+
+def test_bootstrap_of_a_robust_fit_and_its_limits():
+    rng = np.random.default_rng(8)
+    theta, fn = _design(rng, [30, 90, 120], per_direction=6)
+    ft = fn * TRUTH["tomato"].mu(theta) + rng.normal(0, 0.01, theta.size)
+    fit = fit_friction(theta, fn, ft, robust=True, n_bootstrap=100, seed=1)
+    assert np.all(fit.bootstrap_intervals[:, 0] < fit.params) and np.all(fit.params < fit.bootstrap_intervals[:, 1])
+    with pytest.raises(ValueError, match="n_bootstrap needs at least 4 samples"):
+        fit_friction(theta[[0, 6, 12]], fn[[0, 6, 12]], ft[[0, 6, 12]], n_bootstrap=10)
+
+
 def test_bootstrap_intervals_agree_with_t_intervals_on_a_large_sample():
     rng = np.random.default_rng(3)
     theta, fn = _design(rng, [30, 90, 135], per_direction=60)

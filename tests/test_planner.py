@@ -106,3 +106,36 @@ def test_actuator_limits_fall_back_to_lps():
     qm = fg.quality_map(site, 0.3, {"twist": TWIST}, 10.0, jacobian=J, actuator_limits=[2.0, 2.0], n_sides=16)
     assert qm.method == "lp"
     assert qm.ratios[0, 0, 0, 0] == pytest.approx(2 * 0.3 * 2.0 * 0.003, rel=1e-7)
+
+
+@pytest.mark.parametrize("task", ["bend", "twist"])
+def test_normal_force_needed_is_the_least_largest_squeeze(task):
+    """f_max / ratio (homogeneity of the force polytope) equals the least-max-normal-force LP of
+    contact_forces at the recommended grasp -- an independent program."""
+    fruit = fg.Fruit(0.035, 0.0015, 0.01)
+    tasks = {"bend": [0, 0, 0, 0.08, 0, 0], "twist": [0, 0, 0, 0, 0, 0.16]}
+    qm = fg.quality_map(fruit.sites(2, 3), table2("tomato"), tasks, 10.0, np.radians([0, 60, 90]),
+                        np.radians([0, 45, 90]), n_sides=9)
+    rec = qm.recommend(strategies=[task])
+    site = qm.sites[rec.index[0]]
+    g = site.world_grasp(table2("tomato"), rec.azimuth_rad, rec.roll_rad, max_normal_force=10.0, n_sides=9)
+    need = fg.contact_forces(g, tasks[task], objective="max", components="moment")
+    assert need.status in ("ok", "limit")
+    assert rec.normal_force_needed == pytest.approx(need.max_normal_force, rel=1e-6)
+
+
+def test_task_summary_of_the_round_beam_closed_form():
+    """f (l + mu r) at the longest arm; isotropic friction: the roll changes nothing."""
+    r, mu, f = 0.003, 0.25, 10.0
+    sites = fg.Beam("circle", r, 0.05).sites(4, max_arm=0.005)
+    qm = fg.quality_map(sites, mu, {"bend": BEND}, f, np.radians([0, 90, 180]), np.radians([0, 30, 60]),
+                        n_sides=16)
+    s = qm.task_summary("bend")
+    assert s["index"][0] == 3 and s["parameter"] == pytest.approx(0.005)
+    assert s["ratio"] == pytest.approx(f * (0.005 + mu * r), rel=1e-6)
+    assert s["roll_change"] < 0.02 and s["roll_max"] == pytest.approx(s["ratio"])
+    assert np.all(np.diff(s["by_site"]) > 0)  # longer arm, more bending
+    with pytest.raises(ValueError, match="task"):
+        qm.task_summary("twist")
+    with pytest.raises(ValueError, match="parts"):
+        qm.task_summary("bend", parts=("body",))

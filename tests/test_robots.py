@@ -7,13 +7,17 @@ import math
 import numpy as np
 import pinocchio as pin
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from fracgrasp import paper, robots
+
+_LWR = robots.load_lwr()
 
 
 @pytest.fixture(scope="module")
 def lwr():
-    return robots.load_lwr()
+    return _LWR
 
 
 @pytest.fixture(scope="module")
@@ -54,14 +58,11 @@ def test_urdf_loads_with_the_lwr_limits(lwr):
 
 
 def test_link_masses_sum_to_the_lwr_mass(lwr):
-    arm_links = {f"lwr_link{i}" for i in range(8)}
-    # link0 is welded to the universe; Pinocchio keeps its inertia on joint 0.
-    arm_mass = sum(m for n, m in zip(range(8), robots.LWR_LINK_MASSES_KG, strict=True))
-    assert arm_mass == pytest.approx(16.0)
-    assert len(arm_links) == 8
+    assert sum(robots.LWR_LINK_MASSES_KG) == pytest.approx(16.0)
+    # link0 is welded to the universe; the moving bodies carry links 1-7 and the tool.
     moving = sum(lwr.model.inertias[i].mass for i in range(1, lwr.model.njoints))
-    gripper = robots.ATI_MASS_KG + robots.CRS_BODY_MASS_KG + 2 * robots.CRS_FINGER_MASS_KG
-    assert moving == pytest.approx(sum(robots.LWR_LINK_MASSES_KG[1:]) + gripper)
+    tool = robots.ATI_MASS_KG + robots.CRS_BODY_MASS_KG + 2 * robots.CRS_FINGER_MASS_KG
+    assert moving == pytest.approx(sum(robots.LWR_LINK_MASSES_KG[1:]) + tool)
     for inertia in lwr.model.inertias[1:]:
         assert np.all(np.linalg.eigvalsh(inertia.inertia) > 0)
 
@@ -129,6 +130,18 @@ def test_jacobian_matches_finite_differences(lwr, seed, reference):
         for i, R in enumerate(rots):
             J_fd[3 * i:3 * i + 3, k] = dp[i] if reference == "world" else R.T @ dp[i]
     np.testing.assert_allclose(J, J_fd, atol=1e-7)
+
+
+@settings(max_examples=20, deadline=None)
+@given(seed=st.integers(0, 10_000))
+def test_world_and_contact_jacobians_differ_by_the_contact_rotations(seed):
+    robot = _LWR
+    q = _random_q(robot, np.random.default_rng(seed))
+    Jw = robots.hand_jacobian(robot, q, reference="world", joints="all")
+    Jc = robots.hand_jacobian(robot, q, reference="contact", joints="all")
+    for i, f in enumerate(robot.contact_frames):
+        R = robots.frame_placement(robot, q, f).rotation
+        np.testing.assert_allclose(Jw[3 * i:3 * i + 3], R @ Jc[3 * i:3 * i + 3], atol=1e-12)
 
 
 def test_panda_loads_and_its_coupling_closes_the_hand(panda):

@@ -106,3 +106,33 @@ def test_two_contact_closed_form_agrees_with_the_lp():
     c2 = cylinder_grasp(mu=0.3).contacts[1]
     g = fg.Grasp((c1, c2))
     assert not fg.force_closure(g).closed and not fg.force_closure(g, method="lp").closed
+
+
+def test_ferrari_canny_of_the_cross_polytope_is_one_over_sqrt_six():
+    """conv{±e_i} in R^6: every facet is x . (±1, ..., ±1) = 1, at distance 1/sqrt(6)."""
+    poly = fg.Polytope.from_points(np.vstack([np.eye(6), -np.eye(6)]))
+    assert poly.dim == 6 and len(poly.b) == 2**6
+    assert poly.facet_distances() == pytest.approx(np.full(64, 1 / np.sqrt(6)), rel=1e-12)
+
+
+@pytest.mark.parametrize("L", [1.0, 0.02])
+def test_ferrari_canny_is_the_smallest_lp_reach_over_directions(L):
+    """Independent of the hull: with a unit total budget the L1 GWS reach along u is the eq. (15) LP
+    value, so eps = min_u s(u).  Every sampled u reaches at least eps, and along the nearest facet's
+    normal the LP reaches exactly eps."""
+    ring = [fg.Contact([0.01 * np.cos(a), 0.01 * np.sin(a), 0], [-np.cos(a), -np.sin(a), 0], [0, 0, 1], 0.5)
+            for a in (0, 2 * np.pi / 3, 4 * np.pi / 3)]
+    caps = [fg.Contact([0, 0, s * 0.02], [0, 0, -s], [1, 0, 0], 0.5) for s in (1.0, -1.0)]
+    g = fg.Grasp(tuple(ring + caps), n_sides=6, max_total_normal_force=1.0)
+    eps = fg.ferrari_canny(g, "L1", torque_scale=L)
+    assert eps > 0
+    metric = fg.wrench_scaling(L)
+    rng = np.random.default_rng(11)
+    for u in rng.normal(size=(12, 6)):
+        s = fg.max_wrench(g, u / metric, torque_scale=L).value  # physical direction of u (scaled coords)
+        assert s >= eps * (1 - 1e-7)
+    poly = fg.grasp_wrench_space(g, "L1", torque_scale=L).polytope
+    j = int(np.argmin(poly.facet_distances()))
+    normal = poly.U @ (poly.A[j] / poly.sigma)  # nearest facet's normal, scaled coordinates
+    s = fg.max_wrench(g, normal / metric, torque_scale=L).value
+    assert s == pytest.approx(eps, rel=1e-6)
