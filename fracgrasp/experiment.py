@@ -535,6 +535,17 @@ class ExperimentTrace:
     q: np.ndarray | None = field(default=None, repr=False)
     torque_ratio: np.ndarray | None = field(default=None, repr=False)
 
+    @property
+    def torque_ok(self) -> bool | None:
+        """Whether the arm's quasi-static joint torques stayed within their limits (None without a robot).
+
+        The simulation does not stop when they do not: the trace then shows what
+        the test would need, and this says that the arm could not provide it.
+        """
+        if self.torque_ratio is None:
+            return None
+        return bool(np.all(self.torque_ratio <= 1.0))
+
 
 def _fmt_vec(v) -> str:
     return " ".join(f"{float(x):.9g}" for x in v)

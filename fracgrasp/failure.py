@@ -114,6 +114,13 @@ def bending_stress(M_b, section):
 def shear_stress(M_t, section):
     """Eq. (6): outer-fibre shear stress ``M_t c / P`` (Pa) of the section's virtual cylinder.
 
+    Parameters
+    ----------
+    M_t : float or array
+        Twisting moment (N m).
+    section : section object
+        Any section of :mod:`fracgrasp.sections`; its virtual cylinder is used.
+
     Examples
     --------
     >>> from fracgrasp.sections import CircularSection

@@ -517,6 +517,9 @@ def _friction_pyramid_cached(friction: AnisotropicFriction, n_sides: int, conser
 _MAX_CUTS = 200
 """Cutting-plane rounds of the conservative-pyramid LP (it converges in a handful)."""
 
+_INITIAL_CUTS_PER_CHORD = 5
+"""Chord constraints placed evenly before the first LP round (speed only: the exact cuts decide)."""
+
 
 def _chord_worst(friction: AnisotropicFriction, p: np.ndarray, q: np.ndarray) -> tuple[float, float]:
     """Exact ``max rho_chord / mu`` over the angular span of the chord ``p -> q`` (ccw), and where."""
@@ -567,8 +570,9 @@ def _conservative_shrink(friction: AnisotropicFriction, phi: np.ndarray) -> np.n
         rows.append(row)
         rhs.append(-math.sin(dphi) / float(friction.mu(angle)))
 
-    for k in range(n):
-        cut(k, phi[k] + 0.5 * dphi)
+    for k in range(n):  # a few cuts per chord up front: the LP then needs ~2 rounds instead of ~14
+        for j in range(1, _INITIAL_CUTS_PER_CHORD + 1):
+            cut(k, phi[k] + dphi * j / (_INITIAL_CUTS_PER_CHORD + 1))
     w = 1.0 / mu_k
     for _ in range(_MAX_CUTS):
         res = linprog(

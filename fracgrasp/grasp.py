@@ -183,7 +183,10 @@ class Contact:
 def _limits(name: str, value, n: int):
     if value is None:
         return None
-    arr = np.array(value, dtype=float).reshape(-1)
+    try:
+        arr = np.array(value, dtype=float).reshape(-1)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be positive numbers, got {value!r}") from None
     if arr.size == 1:
         arr = np.full(n, float(arr[0]))
     if arr.shape != (n,) or not np.all(np.isfinite(arr)) or np.any(arr <= 0):
@@ -239,7 +242,8 @@ class Grasp:
             raise ValueError(f"contacts must be a non-empty sequence of Contact, got {self.contacts!r}")
         object.__setattr__(self, "contacts", contacts)
         n = len(contacts)
-        if int(self.n_sides) != self.n_sides or self.n_sides < 3:
+        ok = isinstance(self.n_sides, (int, np.integer, float)) and math.isfinite(self.n_sides)
+        if not ok or int(self.n_sides) != self.n_sides or self.n_sides < 3:
             raise ValueError(f"n_sides must be an integer >= 3, got {self.n_sides!r}")
         object.__setattr__(self, "n_sides", int(self.n_sides))
         object.__setattr__(self, "max_normal_force", _limits("max_normal_force", self.max_normal_force, n))

@@ -52,6 +52,7 @@ __all__ = [
     "Beam",
     "Fruit",
     "GraspSite",
+    "MAX_BODY_ELEVATION",
     "QualityMap",
     "Recommendation",
     "beam_quality_map",
@@ -161,10 +162,22 @@ class Beam:
         return float(p @ u), float(p @ v)
 
     def sites(self, n: int, max_arm: float | None = None, azimuth_rad: float = 0.0) -> list[GraspSite]:
-        """``n`` sites from ``max_arm / n`` to ``max_arm`` (default: the whole length) above O."""
+        """``n`` sites from ``max_arm / n`` to ``max_arm`` (m; default: the whole length) above O.
+
+        ``azimuth_rad`` (rad) sets where a square profile's pads touch (:meth:`support`).
+        """
         top = self.length if max_arm is None else min(_positive("max_arm", max_arm), self.length)
         h, e = self.support(azimuth_rad)
         return [_axis_site("beam", arm, arm, h, e) for arm in top * np.arange(1, n + 1) / n]
+
+
+MAX_BODY_ELEVATION = math.radians(60.0)
+"""Highest elevation (rad) of the closing axis for body grasps, :meth:`Fruit.body_sites`.
+
+Not from the paper: above about 60 deg the pads of a two-finger gripper closing through the
+centre of a 35 mm tomato reach the calyx and the stem region, where the fruit is not a
+smooth body any more; the paper's Fig. 9(c) colours only the body's side.
+"""
 
 
 @dataclass(frozen=True)
@@ -215,7 +228,7 @@ class Fruit:
         ls = self.stem_length * np.arange(1, n + 1) / n
         return [_axis_site("stem", arm, -arm, self.stem_radius) for arm in ls]
 
-    def body_sites(self, n: int, max_elevation_rad: float = math.radians(60.0)) -> list[GraspSite]:
+    def body_sites(self, n: int, max_elevation_rad: float = MAX_BODY_ELEVATION) -> list[GraspSite]:
         """``n`` closing-axis elevations from 0 (equator) to ``max_elevation_rad``, through the centre.
 
         Pads touch a spheroid where its normal is the closing axis ``u``:
@@ -233,7 +246,7 @@ class Fruit:
             out.append(GraspSite("body", float(beta), np.array([p, -p]), self.body_center, frame))
         return out
 
-    def sites(self, n_stem: int, n_body: int, max_elevation_rad: float = math.radians(60.0)) -> list[GraspSite]:
+    def sites(self, n_stem: int, n_body: int, max_elevation_rad: float = MAX_BODY_ELEVATION) -> list[GraspSite]:
         return self.stem_sites(n_stem) + self.body_sites(n_body, max_elevation_rad)
 
 

@@ -212,7 +212,7 @@ def test_wrist_reading_balances_the_contact_moment():
         R = pin.AngleAxis(phi, axis_obj).toRotationMatrix()
         # The sensor feels the object's reaction: minus the hand's moment.
         assert float(w_O[3:] @ (R @ axis_obj)) == pytest.approx(-M_log[k], rel=1e-5, abs=1e-6)
-    assert tr.torque_ratio.max() < 1.0
+    assert tr.torque_ratio.max() < 1.0 and tr.torque_ok
     # The gripper's one motor: t = T^T J^T f with the Pinocchio J; for the CRS
     # layout (J T = [x; -x] in grasp axes) it is minus the sum of the normal forces.
     fn = log.data[["contact1_fn_N", "contact2_fn_N"]].to_numpy()

@@ -122,3 +122,14 @@ def test_grasp_validates_limits_and_matrices():
         fg.Grasp(c, jacobian=np.eye(5))
     with pytest.raises(ValueError, match="actuator_limits need a jacobian"):
         fg.Grasp(c, actuator_limits=[1.0])
+
+
+@pytest.mark.parametrize("kwargs, field", [
+    (dict(n_sides=None), "n_sides"), (dict(n_sides=2.5), "n_sides"), (dict(n_sides=float("nan")), "n_sides"),
+    (dict(f="abc"), "max_normal_force"), (dict(f=float("nan")), "max_normal_force"),
+    (dict(max_total_normal_force=0.0), "max_total_normal_force"),
+])
+def test_bad_grasp_parameters_name_the_field_and_value(kwargs, field):
+    with pytest.raises(ValueError, match=field) as err:
+        cylinder_grasp(**kwargs)
+    assert repr(next(iter(kwargs.values()))) in str(err.value)
