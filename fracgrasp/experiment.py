@@ -25,7 +25,7 @@ This module simulates that experiment:
 
 2. **The experiment** (:func:`run_failure_experiment`): the arm turns the
    grasp about O in small steps; at every step the reaction wrench is held by
-   the least-squeeze contact forces of :func:`fracgrasp.contact_forces` (slip or
+   the least-squeeze contact forces of :func:`fracgrasp.quality.contact_forces` (slip or
    limit reported, not hidden); with a robot, IK follows the motion and the
    wrist F/T reading and quasi-static joint torques are computed.  The
    controller of a ductile test stops loading once the trace shows the
@@ -575,7 +575,7 @@ def run_failure_experiment(
 
     At step k the grasped part is at rotation ``phi_k`` about ``axis`` (object
     frame at O).  The reaction model gives the moment M_k the hand must apply,
-    ``w = M_k axis`` at O; :func:`fracgrasp.contact_forces` gives the
+    ``w = M_k axis`` at O; :func:`fracgrasp.quality.contact_forces` gives the
     least-squeeze contact forces that hold it (``components='moment'``: the
     force rows are free, reacted by the fixture through the beam).  A status
     other than ``'ok'`` means the grasp cannot hold the reaction -- the object

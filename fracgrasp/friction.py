@@ -96,6 +96,12 @@ class ConvexityReport:
     hull_overclaim: float
     worst_direction_rad: float
 
+    def __post_init__(self) -> None:
+        if not self.ratio >= 1.0:
+            raise ValueError(f"ratio must be >= 1 (mu_max / mu_min), got {self.ratio!r}")
+        if not self.hull_overclaim >= 1.0:
+            raise ValueError(f"hull_overclaim must be >= 1, got {self.hull_overclaim!r}")
+
     def __str__(self) -> str:
         state = "convex" if self.convex else "NOT convex"
         return (

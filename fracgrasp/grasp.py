@@ -139,6 +139,7 @@ class Contact:
     normal: np.ndarray
     tangent: np.ndarray
     friction: AnisotropicFriction
+    _frame: np.ndarray = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         p = _vector3("position", self.position)
@@ -157,16 +158,20 @@ class Contact:
             v.setflags(write=False)
             object.__setattr__(self, name, v)
         object.__setattr__(self, "friction", as_friction(self.friction))
+        b = np.array([n[1] * t[2] - n[2] * t[1], n[2] * t[0] - n[0] * t[2], n[0] * t[1] - n[1] * t[0]])
+        frame = np.column_stack([t, b, n])  # built once: maps of 10^4 candidates ask for it often
+        frame.setflags(write=False)
+        object.__setattr__(self, "_frame", frame)
 
     @property
     def binormal(self) -> np.ndarray:
         """``b = n x t``, the friction model's y axis."""
-        return np.cross(self.normal, self.tangent)
+        return self._frame[:, 1].copy()
 
     @property
     def frame(self) -> np.ndarray:
         """Rotation ``[t, b, n]`` (columns) from the contact frame to O's axes."""
-        return np.column_stack([self.tangent, self.binormal, self.normal])
+        return self._frame.copy()
 
     def moved(self, rotation, translation) -> Contact:
         """The same contact after the rigid motion ``x -> R x + t`` (friction travels with it)."""

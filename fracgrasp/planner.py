@@ -93,6 +93,14 @@ class GraspSite:
         rz = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
         return rz @ self.frame, rz @ self.center
 
+    def placements(self, azimuths_rad) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`placement` for many azimuths at once: ``R`` (N, 3, 3) and ``t`` (N, 3)."""
+        a = np.atleast_1d(np.asarray(azimuths_rad, dtype=float))
+        c, s = np.cos(a), np.sin(a)
+        rz = np.zeros((a.size, 3, 3))
+        rz[:, 0, 0], rz[:, 0, 1], rz[:, 1, 0], rz[:, 1, 1], rz[:, 2, 2] = c, -s, s, c, 1.0
+        return rz @ self.frame, rz @ self.center
+
     def canonical_grasp(self, friction, roll_rad: float, **grasp_kwargs) -> Grasp:
         """The two-contact grasp in the canonical frame, pads turned by ``roll_rad``."""
         # roll turns the pad axis about the closing axis x_c: z_c -> cos(roll) z_c - sin(roll) y_c
@@ -312,7 +320,8 @@ class QualityMap:
     Q : ndarray (n_site, n_az, n_roll)
         ``min_i`` of the ratios (eq. 14).
     binding : ndarray of int, same shape
-        The task that binds Q.
+        The task that binds Q (-1 where a timing ``subset`` left Q NaN; where ``closure`` is False
+        every ratio is 0 and the index is 0, so read ``closure`` for the reason).
     normal_force_needed : ndarray (n_site, n_az, n_roll, n_t)
         ``f_max / ratio``: the least largest normal force that delivers each ``w_i,y`` (N; inf if never).
     max_normal_force : float
@@ -452,8 +461,8 @@ def quality_map(sites, friction, tasks: dict, max_normal_force: float, azimuths_
     components : str
         Task rows prescribed (default ``'moment'``, see the module docstring).
     subset : int, optional
-        With ``'lp'``/``'cvxpy'``: evaluate only the first ``subset`` candidates (in C order),
-        leaving the rest NaN (for timing baselines).
+        With ``'lp'``/``'cvxpy'``: evaluate only the first ``subset`` candidates in loop order
+        (site, then roll, then azimuth), leaving the rest NaN (for timing baselines).
 
     Examples
     --------
@@ -499,10 +508,7 @@ def quality_map(sites, friction, tasks: dict, max_normal_force: float, azimuths_
                 s[i, :, k] = 0.0
                 continue
             if use_fast:
-                R = np.empty((len(az), 3, 3))
-                t = np.empty((len(az), 3))
-                for j, a in enumerate(az):
-                    R[j], t[j] = site.placement(a)
+                R, t = site.placements(az)
                 s[i, :, k] = fast_max_wrench(g0, R, t, T, components)
                 continue
             for j, a in enumerate(az):

@@ -42,6 +42,11 @@ column                 unit    meaning
                                ``release``
 =====================  ======  ===========================================================
 
+Units are SI (s, N, N m) in every column but ``direction_deg``: the direction
+is the one value a person types at the rig, so it is in degrees in the file and
+in :func:`sliding_table` (a table people read); :func:`extract_sliding` turns it
+into radians (``SlidingSamples.direction_rad``) for everything downstream.
+
 Set-points must be non-negative everywhere and measured normal forces while
 sliding; before and during the approach (``free``, the start of ``press``) and
 in ``release`` the load cell reads noise around zero and may dip below.
@@ -75,10 +80,11 @@ __all__ = [
     "RigLog",
     "RigLogError",
     "SlidingSamples",
-    "contact_forces",
+    "finger_forces",
     "extract_sliding",
     "load_rig_log",
     "load_rig_logs",
+    "read_log_header",
     "sliding_table",
     "write_rig_log",
 ]
@@ -212,7 +218,12 @@ class SlidingSamples:
 
 
 # -- reading ---------------------------------------------------------------------------------
-def _read_header(path: Path) -> tuple[dict, int]:
+def read_log_header(path) -> tuple[dict, int]:
+    """The ``# key: value`` comment lines at the top of a log: ``(metadata, number of header lines)``.
+
+    Keys are lower-cased and values stripped; comment lines without a colon are
+    counted but carry no key.  Reading stops at the first line not starting with ``#``.
+    """
     meta, n = {}, 0
     with open(path, encoding="utf-8") as fh:
         for line in fh:
@@ -258,7 +269,7 @@ def load_rig_log(path) -> RigLog:
         phase, time not increasing, or a log without a ``slide`` phase.
     """
     path = Path(path)
-    meta, n_header = _read_header(path)
+    meta, n_header = read_log_header(path)
     try:
         raw = pd.read_csv(path, skiprows=n_header, dtype=str, keep_default_na=False)
     except pd.errors.EmptyDataError:
@@ -370,7 +381,7 @@ def _segments(mask: np.ndarray) -> list[tuple[int, int]]:
     return list(zip(np.flatnonzero(edges == 1), np.flatnonzero(edges == -1), strict=True))
 
 
-def contact_forces(log: RigLog, *, remove_bias: bool = True) -> np.ndarray:
+def finger_forces(log: RigLog, *, remove_bias: bool = True) -> np.ndarray:
     """The wrist F/T force of every sample in the contact frame, shape ``(n, 3)`` (N).
 
     Columns: tangent x, tangent y, inward normal (the frame of the log header).
@@ -425,7 +436,7 @@ def extract_sliding(
     if normal_source not in ("filtered", "raw", "ft"):
         raise ValueError(f"normal_source must be 'filtered', 'raw' or 'ft', got {normal_source!r}")
     d = log.data
-    local = contact_forces(log, remove_bias=remove_bias)
+    local = finger_forces(log, remove_bias=remove_bias)
     ft_xy = local[:, :2]
     ft_mag = np.hypot(ft_xy[:, 0], ft_xy[:, 1])
     normal = {

@@ -11,6 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import fracgrasp as fg
+from fracgrasp.quality import contact_forces
 
 BEND = [0, 0, 0, 1.0, 0, 0]
 TWIST = [0, 0, 0, 0, 0, 1.0]
@@ -119,7 +120,7 @@ def test_normal_force_needed_is_the_least_largest_squeeze(task):
     rec = qm.recommend(strategies=[task])
     site = qm.sites[rec.index[0]]
     g = site.world_grasp(table2("tomato"), rec.azimuth_rad, rec.roll_rad, max_normal_force=10.0, n_sides=9)
-    need = fg.contact_forces(g, tasks[task], objective="max", components="moment")
+    need = contact_forces(g, tasks[task], objective="max", components="moment")
     assert need.status in ("ok", "limit")
     assert rec.normal_force_needed == pytest.approx(need.max_normal_force, rel=1e-6)
 

@@ -10,6 +10,7 @@ from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 
 import fracgrasp as fg
+from fracgrasp.quality import contact_forces
 
 TWIST = np.array([0, 0, 0, 0, 0, 1.0])
 
@@ -157,20 +158,20 @@ def test_actuator_limits_bind():
 def test_contact_forces_least_squeeze_closed_forms():
     g = cylinder_grasp(0.01, 0.5, 10.0, n_sides=16)  # generators along the pad axis z
     weight = [0, 0, -2.0, 0, 0, 0]  # 2 N of gravity, held against: G f = +2 z
-    tot = fg.contact_forces(g, weight, external=True)
+    tot = contact_forces(g, weight, external=True)
     assert tot.status == "ok" and tot.total_normal_force == pytest.approx(2.0 / 0.5, rel=1e-8)
     assert np.allclose(tot.wrench, [0, 0, 2.0, 0, 0, 0], atol=1e-9)
-    mx = fg.contact_forces(g, weight, objective="max", external=True)
+    mx = contact_forces(g, weight, objective="max", external=True)
     assert mx.max_normal_force == pytest.approx(2.0 / (2 * 0.5), rel=1e-8)
     assert np.allclose(sum(mx.forces_world), [0, 0, 2.0], atol=1e-9)
 
 
 def test_contact_forces_reports_limit_and_slip():
     g = cylinder_grasp(0.01, 0.5, 1.0, n_sides=16)
-    lim = fg.contact_forces(g, [0, 0, 5.0, 0, 0, 0])
+    lim = contact_forces(g, [0, 0, 5.0, 0, 0, 0])
     assert lim.status == "limit" and lim.total_normal_force == pytest.approx(10.0)
     assert "f_n,1 <= 1 N" in lim.exceeded
-    slip = fg.contact_forces(g, [0, 0, 0, 1.0, 0, 0])  # torque about the finger line
+    slip = contact_forces(g, [0, 0, 0, 1.0, 0, 0])  # torque about the finger line
     assert slip.status == "slip" and slip.forces_world is None and "slips" in slip.reason
 
 

@@ -14,8 +14,10 @@ from scipy.spatial.transform import Rotation
 from fracgrasp.riglogs import (
     RIG_LOG_COLUMNS,
     RigLogError,
+    finger_forces,
     extract_sliding,
     load_rig_log,
+    read_log_header,
     sliding_table,
     write_rig_log,
 )
@@ -192,3 +194,22 @@ def test_fixed_skip(good_log):
     assert s.time_s.min() == pytest.approx(0.8)
     with pytest.raises(RigLogError, match="no steady samples"):
         extract_sliding(log, skip_s=5.0)
+
+
+def test_contact_forces_are_the_bias_free_forces_on_the_finger(good_log):
+    log = load_rig_log(good_log)
+    local = finger_forces(log)
+    phase = log.data["phase"].to_numpy()
+    u = np.array([math.cos(math.radians(40.0)), math.sin(math.radians(40.0))])
+    np.testing.assert_allclose(local[phase == "free"], 0.0, atol=1e-12)
+    steady = (phase == "slide") & (log.data["time_s"].to_numpy() > 0.6)
+    np.testing.assert_allclose(local[steady, :2], np.tile(-0.25 * 2.0 * u, (steady.sum(), 1)), atol=1e-12)
+    np.testing.assert_allclose(local[phase == "press", 2], -2.0, atol=1e-12)
+    np.testing.assert_allclose(finger_forces(log, remove_bias=False)[phase == "free"], np.tile(BIAS, ((phase == "free").sum(), 1)),
+                               atol=1e-12)
+
+
+def test_read_log_header(good_log):
+    meta, n = read_log_header(good_log)
+    assert n == _n_header(good_log)
+    assert meta["simulated"] == "yes" and meta["format"] == "fracgrasp-riglog/1" and meta["material"] == "test"

@@ -29,10 +29,10 @@ TRUTH = load_friction_table()
 CONFIDENCE = 0.99
 
 
-def _fit(table: pd.DataFrame, material: str, purpose: str = "identification"):
+def _fit(table: pd.DataFrame, material: str, purpose: str = "identification", **kwargs):
     sel = table[(table["material"] == material) & table["file"].str.contains(purpose)]
     return fit_friction(np.radians(sel["direction_deg"]), sel["normal_N"], sel["tangential_N"],
-                        weighting="relative", confidence=CONFIDENCE), sel
+                        weighting="relative", confidence=CONFIDENCE, **kwargs), sel
 
 
 def test_same_seed_same_log_other_seed_other_log():
@@ -92,9 +92,11 @@ def shipped_table():
 
 @pytest.mark.parametrize("material", ["steel", "wood", "tomato"])
 def test_fit_from_the_shipped_logs_recovers_table2_within_its_intervals(shipped_table, material):
-    fit, _ = _fit(shipped_table, material)
+    fit, _ = _fit(shipped_table, material, n_bootstrap=999, seed=1)
     truth = np.array([TRUTH[material].mxx, TRUTH[material].mxy, TRUTH[material].myy])
     assert np.all((fit.intervals[:, 0] <= truth) & (truth <= fit.intervals[:, 1])), (fit.params, truth)
+    boot = fit.bootstrap_intervals
+    assert np.all((boot[:, 0] <= truth) & (truth <= boot[:, 1])), (boot, truth)
     assert fit.r_squared > 0.95
 
 
@@ -128,7 +130,7 @@ def test_validation_at_doubled_force_stays_within_prediction_intervals(shipped_t
     for purpose in ("validation", "unseen"):
         sel = shipped_table[(shipped_table["material"] == material) & shipped_table["file"].str.contains(purpose)]
         v = validate_friction(fit, np.radians(sel["direction_deg"]), sel["normal_N"], sel["tangential_N"])
-        assert v.normal_force_ratio == pytest.approx(2 * ident["normal_N"].mean() / ident["normal_N"].mean(), rel=0.05)
+        assert v.normal_force_ratio == pytest.approx(2.0, rel=0.05)  # the paper's doubled normal force
         assert v.mean_relative_error < 0.1
         assert v.coverage >= 2 / 3
     val = shipped_table[(shipped_table["material"] == material) & shipped_table["file"].str.contains("validation")]

@@ -322,12 +322,13 @@ def test_map_feasibility_marks_the_map_and_agrees_with_single_checks(lwr, steel_
     assert s["checked"] == steel_map.Q.size and s["feasible"] == int(fm.feasible.sum())
     # One candidate by hand: same verdict as the map.
     idx = (1, 1, 0)
-    import fracgrasp as fg
+    # quality.contact_forces, not fracgrasp.contact_forces (riglogs shadows that name).
+    from fracgrasp.quality import contact_forces
 
     site = steel_map.sites[idx[0]]
     g = site.world_grasp(0.2, steel_map.azimuths_rad[idx[1]], 0.0)
     task = steel_map.tasks[steel_map.binding[idx]]
-    w = fg.contact_forces(g, task, components="moment").wrench
+    w = contact_forces(g, task, components="moment").wrench
     pose = robots.candidate_grasp_pose(site, steel_map.azimuths_rad[idx[1]], 0.0)
     name = steel_map.task_names[steel_map.binding[idx]]
     single = robots.arm_feasibility(lwr, pose, origin, w, *motions[name], opening=0.003, n_steps=3)
