@@ -127,8 +127,26 @@ def run_notebook(
         cwd=str(paths.NOTEBOOKS),
         progress_bar=progress,
         execution_timeout=timeout,
+        config=_kernel_config(),
     )
     return output
+
+
+def _kernel_config():
+    """Kernel-manager settings for papermill's kernels: IPC sockets where the OS has them.
+
+    papermill always starts the kernel on the machine that runs the notebook (a
+    Dask worker included), so the kernel needs no TCP port; over TCP, ipykernel
+    warns on every start that the channel is unencrypted, which in a batch is
+    one identical warning per report.  Unix-domain sockets live in Jupyter's
+    runtime folder (user-only permissions) and bring no such warning.
+    """
+    from traitlets.config import Config
+
+    config = Config()
+    if os.name == "posix":
+        config.KernelManager.transport = "ipc"
+    return config
 
 
 def reproduce(out_dir: Path | None = None) -> list[Path]:
@@ -425,9 +443,23 @@ def report_stage(stage: str, summary_path: str | Path | None, **context):
         raise
 
 
-def notebook_to_html(notebook: Path, output: Path, *, show_code: bool = False) -> Path:
-    """Export an executed notebook as one self-contained HTML file (figures inline).
+# nbconvert's lab template loads require.js, MathJax and mermaid from a CDN (and the
+# widget manager when a notebook holds widget state); a report holds only Markdown,
+# tables and PNG figures, so it needs none of them, and must open offline.
+_OFFLINE_TEMPLATE = """{%- extends 'index.html.j2' -%}
+{%- block html_head_js_requirejs -%}{%- endblock html_head_js_requirejs -%}
+{%- block html_head_js_mathjax -%}{%- endblock html_head_js_mathjax -%}
+{%- block html_head_js_mermaidjs -%}{%- endblock html_head_js_mermaidjs -%}
+{%- block jupyter_widgets -%}{%- endblock jupyter_widgets -%}
+"""
 
+
+def notebook_to_html(notebook: Path, output: Path, *, show_code: bool = False) -> Path:
+    """Export an executed notebook as one self-contained HTML file that opens offline.
+
+    Figures are inline (PNG data URIs), the CSS is inlined, and no script is
+    loaded from anywhere (nbconvert's CDN scripts for require.js, MathJax,
+    mermaid and widgets are left out, so LaTeX in Markdown stays as typed).
     Code cells are hidden unless ``show_code``; the report reads as a document.
     """
     import nbformat
@@ -440,8 +472,13 @@ def notebook_to_html(notebook: Path, output: Path, *, show_code: bool = False) -
     config.TagRemovePreprocessor.remove_cell_tags = ("template-note",)
     config.TagRemovePreprocessor.enabled = True
     exporter = HTMLExporter(
-        config=config, exclude_input=not show_code, exclude_input_prompt=True, exclude_output_prompt=True
+        config=config,
+        template_name="lab",
+        exclude_input=not show_code,
+        exclude_input_prompt=True,
+        exclude_output_prompt=True,
     )
+    exporter.raw_template = _OFFLINE_TEMPLATE
     body, _ = exporter.from_notebook_node(nb)
     _write_atomic(Path(output), body)
     return Path(output)

@@ -58,6 +58,7 @@ __all__ = [
     "grasp_quality",
     "max_wrench",
     "max_wrench_cvxpy",
+    "pyramid_errors",
     "socp_max_wrench",
 ]
 
@@ -570,6 +571,58 @@ def socp_max_wrench(grasp: Grasp, direction, components: str = "all", torque_sca
     cp.Problem(cp.Maximize(s), cons).solve(solver=solver, **_CVXPY_OPTIONS.get(solver, {}))
     value = float(s.value) if s.value is not None else 0.0
     return value if bounded or value < 0.5 else math.inf
+
+
+def pyramid_errors(grasp: Grasp, directions, n_sides, reference="socp", components: str = "all") -> np.ndarray:
+    """Relative error of eq. (15) with ``n_s``-sided pyramids against a reference, ``(s_ns - s_ref) / s_ref``.
+
+    Parameters
+    ----------
+    grasp : Grasp
+        Its contacts, limits and pyramid construction (``conservative_cones``) are kept; only
+        ``n_sides`` changes.
+    directions : array_like (n_d, 6)
+        Task directions ``[f; m]`` at O.
+    n_sides : sequence of int
+        Pyramid sides to study.
+    reference : 'socp' or int
+        ``'socp'``: the exact circular cones (:func:`socp_max_wrench`, isotropic friction only);
+        an int: a dense conservative pyramid with that many sides (for anisotropic friction,
+        which has no exact second-order cone).
+    components : str
+        As in :func:`max_wrench`.
+
+    Returns
+    -------
+    ndarray (len(n_sides), n_d)
+        Negative where the pyramid loses wrench, positive where it claims more than the reference.
+
+    Examples
+    --------
+    Twisting a cylinder needs friction along the pad's y axis, which falls between two
+    generators of a 4-sided pyramid: it loses ``1 - cos(pi / 4)`` of the exact cone.
+
+    >>> from fracgrasp.grasp import antipodal_grasp
+    >>> g = antipodal_grasp(0.01, 0.5, max_normal_force=10.0, roll_rad=np.pi / 4)
+    >>> err = pyramid_errors(g, [[0, 0, 0, 0, 0, 1.0]], [4])
+    >>> round(float(err[0, 0]), 6), round(float(1 - np.cos(np.pi / 4)), 6)
+    (-0.292893, 0.292893)
+    """
+    D = np.atleast_2d(np.asarray(directions, dtype=float))
+    if reference == "socp":
+        ref = np.array([socp_max_wrench(grasp, d, components) for d in D])
+    elif isinstance(reference, (int, np.integer)) and not isinstance(reference, bool) and reference >= 3:
+        dense = grasp.with_limits(n_sides=int(reference), conservative_cones=True)
+        ref = np.array([max_wrench(dense, d, components).value for d in D])
+    else:
+        raise ValueError(f"reference must be 'socp' or an integer number of sides >= 3, got {reference!r}")
+    out = np.empty((len(n_sides), len(D)))
+    for i, n in enumerate(n_sides):
+        g = grasp.with_limits(n_sides=n)
+        prog = force_program(g)
+        out[i] = [max_wrench(g, d, components, program=prog).value for d in D]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(ref > 0, (out - ref) / ref, 0.0)
 
 
 # -- the fast path for whole maps -----------------------------------------------------------------

@@ -11,18 +11,16 @@ and logs it at :attr:`RigParameters.log_rate_hz`:
   against a contact spring of stiffness ``k_c``; the load cell adds white noise;
   a constant-velocity Kalman filter estimates force and its rate; a PID acts on
   the filtered force (``use_kalman=False`` feeds it the raw reading instead);
-  sliding adds a surface-height disturbance.  This loop does **not**
-  reproduce the chattering the paper reports on hard surfaces: the gains are
+  sliding adds a surface-height disturbance.  By default the gains are
   scheduled on the contact stiffness (``K_p = bandwidth / k_c``), so the
   load-cell noise reaches the true force through the derivative term as
   ``k_c K_d sigma = bandwidth * T_d * sigma`` (0.02 N here, less after the
-  actuator lag), whatever ``k_c``, and the true force scatters alike with and
-  without the filter.  Fixing the gains for a soft pad and pressing a surface
-  13 times stiffer does not make a clean case either: the unfiltered loop
-  scatters more (~0.06 N) and the filtered one, with the Kalman filter's phase
-  lag inside a 13-times faster loop, oscillates (~0.25 N).  The filter is in
-  the loop because the paper's rig had it; chattering data for the robust fit
-  is made synthetically (notebook 02).
+  actuator lag), whatever ``k_c``: the shipped logs do not chatter, with or
+  without the filter.  The chattering the paper reports on hard surfaces
+  appears when one tuning serves every surface
+  (:attr:`RigParameters.gain_design_stiffness_N_per_m`): :data:`CHATTER_PARAMETERS`
+  on :data:`HARD_SURFACE_STIFFNESS_N_PER_M` bounces off the surface without the
+  Kalman filter and holds contact with it.
 * **sliding contact**: ground truth eq. (10) with the model of Table 2; each run
   touches a new patch (multiplicative patch-to-patch variation) and the texture
   varies along the path (AR(1)); the friction on the finger opposes the
@@ -53,7 +51,9 @@ from .friction import AnisotropicFriction, as_friction, load_friction_table
 from .riglogs import write_rig_log
 
 __all__ = [
+    "CHATTER_PARAMETERS",
     "CONTACT_STIFFNESS_N_PER_M",
+    "HARD_SURFACE_STIFFNESS_N_PER_M",
     "EXTRA_VALIDATION_DIRECTION_DEG",
     "IDENTIFICATION_SETPOINTS_N",
     "RIG_LOG_DIR",
@@ -106,7 +106,14 @@ class RigParameters:
         Phase durations (s): bias segment, force settling (~5 loop time constants),
         sliding, retraction.
     loop_bandwidth_rad_s : float
-        Closed-loop bandwidth of the normal-force PID, ``k_c K_p`` (20 rad/s ~ 3 Hz).
+        Closed-loop bandwidth of the normal-force PID, ``k K_p`` (20 rad/s ~ 3 Hz)
+        for the stiffness ``k`` the gains are tuned for.
+    gain_design_stiffness_N_per_m : float or None
+        Contact stiffness the PID gains were tuned for (N/m).  ``None``: each run
+        is tuned for its own contact stiffness (gain scheduling; this loop does
+        not chatter).  A number: one tuning for every surface, as on a rig that
+        does not know the stiffness; on a much stiffer surface the loop gain
+        grows by ``k_c / gain_design_stiffness`` (see :data:`CHATTER_PARAMETERS`).
     integral_time_s : float
         PID integral time ``K_p / K_i`` (s).  The velocity-controlled finger already
         integrates, so the I term only rejects slow drifts; a long integral time
@@ -176,6 +183,7 @@ class RigParameters:
     load_cell_noise_N: float = 0.05
     kalman_q: float = 4.0e4
     use_kalman: bool = True
+    gain_design_stiffness_N_per_m: float | None = None
     surface_disturbance_N: float = 0.03
     disturbance_time_s: float = 0.03
     patch_cv: float = 0.02
@@ -200,7 +208,7 @@ class RigParameters:
     def __post_init__(self) -> None:
         for f in fields(self):
             v = getattr(self, f.name)
-            if isinstance(v, bool) or isinstance(v, tuple):
+            if isinstance(v, (bool, tuple)) or v is None:
                 continue
             if not math.isfinite(v) or v < 0:
                 raise ValueError(f"{f.name} must be finite and non-negative, got {v!r}")
@@ -208,6 +216,9 @@ class RigParameters:
                      "slide_speed_m_s", "tangential_stiffness_N_per_m"):
             if getattr(self, name) <= 0:
                 raise ValueError(f"{name} must be positive, got {getattr(self, name)!r}")
+        if self.gain_design_stiffness_N_per_m is not None and not self.gain_design_stiffness_N_per_m > 0:
+            raise ValueError(f"gain_design_stiffness_N_per_m must be positive or None, "
+                             f"got {self.gain_design_stiffness_N_per_m!r}")
         if self.static_ratio < 1:
             raise ValueError(f"static_ratio must be >= 1, got {self.static_ratio!r}")
         ratio = self.sim_rate_hz / self.log_rate_hz
@@ -217,6 +228,32 @@ class RigParameters:
         if abs(n @ tx) > 1e-9 or abs(np.linalg.norm(n) - 1) > 1e-9 or abs(np.linalg.norm(tx) - 1) > 1e-9:
             raise ValueError(f"contact_normal_ft {self.contact_normal_ft} and contact_tangent_x_ft "
                              f"{self.contact_tangent_x_ft} must be orthonormal")
+
+
+HARD_SURFACE_STIFFNESS_N_PER_M: float = 5.0e4
+"""A hard contact (N/m): a thin stiff pad on steel, 2.5 times the shipped Steel logs' stiffness (assumed)."""
+
+CHATTER_PARAMETERS = RigParameters(
+    gain_design_stiffness_N_per_m=CONTACT_STIFFNESS_N_PER_M["tomato"],
+    derivative_time_s=0.02,
+    kalman_q=4.0e6,
+)
+"""A rig tuned once on a soft surface (the tomato) and pressed on a hard one: the chattering case.
+
+On :data:`HARD_SURFACE_STIFFNESS_N_PER_M` the loop gain is ``5e4 / 1.5e3 ~ 33``
+times its design value, and the derivative term acts with
+``k_c K_d = 33 * 20 rad/s * 0.02 s ~ 13``.  Fed the differenced raw load-cell
+reading (``use_kalman=False``) the loop is past its stability limit at the
+1 kHz sample rate and settles into a limit cycle: the finger bounces off the
+surface about a third of the sliding time, at every set-point, and (unlike the
+paper's explanation) with or without load-cell noise, so it is the gain on an
+unfiltered derivative, which noise then excites, not noise alone.  With the
+Kalman filter (its process noise ``kalman_q`` raised to a ~30 Hz bandwidth
+for this faster loop) the force rate is smoothed, the loop is stable and the
+finger stays in contact (force scatter a few % of the set-point).  Use it with
+``stiffness_N_per_m=HARD_SURFACE_STIFFNESS_N_PER_M``; ``replace(CHATTER_PARAMETERS,
+use_kalman=False)`` gives the chattering loop.
+"""
 
 
 @dataclass(frozen=True)
@@ -315,7 +352,8 @@ def simulate_run(
     t = np.arange(n) * dt
 
     kc = float(stiffness_N_per_m)
-    kp = p.loop_bandwidth_rad_s / kc
+    k_gain = kc if p.gain_design_stiffness_N_per_m is None else float(p.gain_design_stiffness_N_per_m)
+    kp = p.loop_bandwidth_rad_s / k_gain  # the bandwidth is reached only when k_c == k_gain
     ki = kp / p.integral_time_s
     kd = kp * p.derivative_time_s
     fa = np.array([[1.0, dt], [0.0, 1.0]])

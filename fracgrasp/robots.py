@@ -62,6 +62,9 @@ __all__ = [
     "CRS_FINGER_STROKE_M",
     "CRS_LOAD_CELL_M",
     "CRS_PAD_M",
+    "CRS_FIXTURE_THICKNESS_M",
+    "CRS_FINGER_EFFORT_N",
+    "CRS_FINGER_SPEED_M_S",
     "PANDA_PAD_OFFSET_M",
     "IK_POSITION_TOL_M",
     "IK_ROTATION_TOL_RAD",
@@ -90,6 +93,10 @@ __all__ = [
     "FeasibilityMap",
     "candidate_grasp_pose",
     "map_feasibility",
+    "PATH_SUBSTEPS",
+    "random_reachable_targets",
+    "IKRate",
+    "ik_success_rate",
 ]
 
 # ---------------------------------------------------------------------------
@@ -117,6 +124,9 @@ the link's visual size (:func:`_cylinder_inertia`)."""
 
 LWR_LINK_RADIUS_M = 0.065
 """Radius of the cylinders that stand for the links (visuals and inertias)."""
+
+_BASE_RADIUS_M = LWR_LINK_RADIUS_M * 1.15  # the base cylinder, a little wider (visual only)
+_WRIST_RADIUS_M = LWR_LINK_RADIUS_M * 0.8  # link 7, the slimmer wrist (visual and inertia)
 
 _ARM_AXES = ((0, 0, 1), (0, 1, 0), (0, 0, 1), (0, -1, 0), (0, 0, 1), (0, 1, 0), (0, 0, 1))
 # Joint origins along z in the parent link frame: base->A1 at 0.1105, A1->A2 0.2
@@ -149,6 +159,13 @@ CRS_LOAD_CELL_M = 0.010
 """Load cell thickness (finger fixture to pad), m."""
 CRS_PAD_M = (0.002, 0.02, 0.02)
 """Finger-tip plate (thickness, width, height), m."""
+CRS_FIXTURE_THICKNESS_M = 0.012
+"""Finger fixture thickness along the closing axis, m (the paper gives no dimensions)."""
+CRS_FINGER_EFFORT_N = 40.0
+"""Finger joint effort limit written to the URDF, N (a plausible value for a small DC-motor gripper;
+the simulations here report the forces needed instead of enforcing it)."""
+CRS_FINGER_SPEED_M_S = 0.05
+"""Finger joint velocity limit written to the URDF, m/s (unused here)."""
 
 LWR_URDF_NAME = "kuka_lwr4_crs_gripper.urdf"
 """File name of the generated URDF in :data:`fracgrasp.paths.ROBOTS`."""
@@ -256,9 +273,9 @@ def lwr_urdf(with_gripper: bool = True) -> str:
     r = LWR_LINK_RADIUS_M
     # link0 (base): a cylinder up to A1's origin.
     h0 = _ARM_JOINT_Z[0]
-    body = _inertial(LWR_LINK_MASSES_KG[0], (0, 0, h0 / 2), _cylinder_inertia(LWR_LINK_MASSES_KG[0], r * 1.15, h0))
-    body += _visual(_cyl(r * 1.15, h0), (0, 0, h0 / 2), material="dark")
-    body += _collision(_cyl(r * 1.15, h0), (0, 0, h0 / 2))
+    body = _inertial(LWR_LINK_MASSES_KG[0], (0, 0, h0 / 2), _cylinder_inertia(LWR_LINK_MASSES_KG[0], _BASE_RADIUS_M, h0))
+    body += _visual(_cyl(_BASE_RADIUS_M, h0), (0, 0, h0 / 2), material="dark")
+    body += _collision(_cyl(_BASE_RADIUS_M, h0), (0, 0, h0 / 2))
     out.append(_link("lwr_link0", body))
     lengths = list(_ARM_JOINT_Z[1:]) + [_FLANGE_Z]
     for i in range(7):
@@ -274,7 +291,7 @@ def lwr_urdf(with_gripper: bool = True) -> str:
         )
         L = lengths[i]
         m = LWR_LINK_MASSES_KG[i + 1]
-        rad = r if i < 6 else r * 0.8
+        rad = r if i < 6 else _WRIST_RADIUS_M
         body = _inertial(m, (0, 0, L / 2), _cylinder_inertia(m, rad, L))
         body += _visual(_cyl(rad, L), (0, 0, L / 2), material="orange" if i % 2 == 0 else "grey")
         body += _visual(_sphere(rad * 1.02), (0, 0, 0), material="grey" if i % 2 == 0 else "orange")
@@ -310,13 +327,13 @@ def _gripper_urdf(parent: str) -> str:
     # Fingers.  Both prismatic joints move along -x of the housing; q = 0 puts
     # the pads together, q1 > 0 opens the left finger, q2 = -q1 the right one.
     pad_t = CRS_PAD_M[0]
-    fix_w = 0.012  # finger fixture thickness along x
+    fix_w = CRS_FIXTURE_THICKNESS_M
     for side, sign in (("left", -1.0), ("right", 1.0)):
         lo, hi = (0.0, CRS_FINGER_STROKE_M) if side == "left" else (-CRS_FINGER_STROKE_M, 0.0)
         jt = (
             f'  <joint name="crs_finger_{side}_joint" type="prismatic">\n    <parent link="crs_gripper_base"/>\n'
             f'    <child link="crs_finger_{side}"/>\n    <origin xyz="0 0 {_f(bz)}" rpy="0 0 0"/>\n    <axis xyz="-1 0 0"/>\n'
-            f'    <limit lower="{_f(lo)}" upper="{_f(hi)}" effort="40" velocity="0.05"/>\n'
+            f'    <limit lower="{_f(lo)}" upper="{_f(hi)}" effort="{_f(CRS_FINGER_EFFORT_N)}" velocity="{_f(CRS_FINGER_SPEED_M_S)}"/>\n'
         )
         if side == "right":
             jt += '    <mimic joint="crs_finger_left_joint" multiplier="-1" offset="0"/>\n'
@@ -828,6 +845,52 @@ def solve_ik(
     )
 
 
+def random_reachable_targets(robot: RobotModel, n: int, seed: int = 0, opening: float = 0.01):
+    """``n`` grasp-frame poses reachable by construction: forward kinematics of seeded uniform joint samples.
+
+    Returns a list of ``(q_true, target)`` with ``target`` a ``pinocchio.SE3``.
+    """
+    rng = np.random.default_rng(seed)
+    m = robot.model
+    out = []
+    for _ in range(int(n)):
+        q = gripper_opening_configuration(robot, rng.uniform(m.lowerPositionLimit, m.upperPositionLimit), opening)
+        out.append((q, frame_placement(robot, q, robot.grasp_frame)))
+    return out
+
+
+@dataclass(frozen=True)
+class IKRate:
+    """How often :func:`solve_ik` reaches poses that are reachable by construction.
+
+    Attributes
+    ----------
+    n, reached : int
+        Poses tried, poses reached within the tolerances.
+    median_iterations : float
+        Over all tries (restarts included).
+    """
+
+    n: int
+    reached: int
+    median_iterations: float
+
+    @property
+    def rate(self) -> float:
+        return self.reached / self.n if self.n else float("nan")
+
+
+def ik_success_rate(robot: RobotModel, n: int, seed: int = 0, opening: float = 0.01) -> IKRate:
+    """Run :func:`solve_ik` from the ready pose on :func:`random_reachable_targets` and count the successes."""
+    q0 = neutral_configuration(robot, opening, ready=True)
+    hits, iters = 0, []
+    for k, (_, target) in enumerate(random_reachable_targets(robot, n, seed, opening)):
+        res = solve_ik(robot, target, q0=q0, seed=k)
+        hits += bool(res.success)
+        iters.append(res.iterations)
+    return IKRate(int(n), hits, float(np.median(iters)) if iters else float("nan"))
+
+
 # ---------------------------------------------------------------------------
 # Statics
 # ---------------------------------------------------------------------------
@@ -921,6 +984,30 @@ def grasp_frame_from_contacts(p1: np.ndarray, p2: np.ndarray, approach: np.ndarr
 # Arm feasibility of a candidate grasp
 # ---------------------------------------------------------------------------
 
+PATH_SUBSTEPS = 4
+"""Sub-steps tried between two checked points of the failure motion when the direct warm-started IK fails."""
+
+
+def _follow_path(robot, target, axis_world, origin, angle_from, angle_to, q, seed):
+    """Warm-started IK from ``angle_from`` to ``angle_to`` of the motion about O, without restarts.
+
+    Only the warm start is used (no random restarts), so the configuration is
+    followed continuously along the path and never jumps to another IK branch;
+    if the direct step fails, it is walked in :data:`PATH_SUBSTEPS` sub-steps.
+    Returns ``(q, "")`` or ``(None, reason)``.
+    """
+    for n_sub in (1, PATH_SUBSTEPS):
+        q_k, ok, why = q, True, ""
+        for a in np.linspace(angle_from, angle_to, n_sub + 1)[1:]:
+            ik = solve_ik(robot, rotation_about_point(axis_world, a, origin) * target, q0=q_k, seed=seed, restarts=1)
+            if not ik.success:
+                ok, why = False, ik.reason
+                break
+            q_k = ik.q
+        if ok:
+            return q_k, ""
+    return None, why
+
 
 @dataclass(frozen=True)
 class ArmFeasibility:
@@ -935,7 +1022,8 @@ class ArmFeasibility:
         at every checked step of the motion.
     motion_ok : bool
         The failure motion stays reachable and inside the joint limits along
-        its path, and its angle is within the motion limit (Δ or Θ).
+        its path (followed by warm-started IK, without jumping to another IK
+        branch), and its angle is within the motion limit (Δ or Θ).
     reason : str
         '' when feasible, otherwise the first reason it is not.
     q : numpy.ndarray or None
@@ -1021,15 +1109,15 @@ def arm_feasibility(
         f"failure motion {math.degrees(motion_angle):.3g} deg exceeds the motion limit {math.degrees(motion_limit):.3g} deg"
     )
     torque_reason = ""
-    for k, angle in enumerate(np.linspace(0.0, motion_angle, n_steps + 1)):
+    angles = np.linspace(0.0, motion_angle, n_steps + 1)
+    for k, angle in enumerate(angles):
         if k > 0:
-            step_target = rotation_about_point(axis_world, angle, origin) * target
-            ik_k = solve_ik(robot, step_target, q0=q, seed=seed + k, restarts=2)
-            if not ik_k.success:
+            q_k, why = _follow_path(robot, target, axis_world, origin, angles[k - 1], angle, q, seed + k)
+            if q_k is None:
                 motion_ok = False
-                reason = reason or f"failure motion leaves the workspace/joint limits at {math.degrees(angle):.3g} deg ({ik_k.reason})"
+                reason = reason or f"failure motion leaves the workspace/joint limits at {math.degrees(angle):.3g} deg ({why})"
                 break
-            q = ik_k.q
+            q = q_k
         # The wrench turns with the grasped object.
         Rk = pin.AngleAxis(float(angle), axis_world / np.linalg.norm(axis_world)).toRotationMatrix()
         wk = np.concatenate([Rk @ w_world[:3], Rk @ w_world[3:]])

@@ -235,6 +235,22 @@ class GraspWrenchSpace:
         return self.polytope.dim
 
     @property
+    def span_note(self) -> str:
+        """Whether the hull is full-dimensional, and if not, that it lives in its span.
+
+        Examples
+        --------
+        >>> from fracgrasp.grasp import antipodal_grasp
+        >>> grasp_wrench_space(antipodal_grasp(0.01, 0.5, n_sides=6)).span_note
+        'lower-dimensional: spans 5 of 6 wrench dimensions; hull, reach and distances are taken within that span'
+        """
+        full = len(self.rows)
+        if self.dim == full:
+            return f"full-dimensional ({full}-D)"
+        return (f"lower-dimensional: spans {self.dim} of {full} wrench dimensions; hull, reach and distances are "
+                "taken within that span")
+
+    @property
     def vertices(self) -> np.ndarray:
         """Vertices in physical units (N, N·m), selected rows only."""
         return self.polytope.vertices / self.metric

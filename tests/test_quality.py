@@ -213,3 +213,34 @@ def test_fast_path_equals_one_lp_per_candidate_full_wrench(seed):
         for j in range(3):
             assert fast[k, j] == pytest.approx(fg.max_wrench(gk, D[k, j]).value, rel=1e-6, abs=1e-12)
     assert np.all(fast[:, 2] == 0) and np.all(fast[:, :2] > 0)
+
+
+def test_pyramid_errors_against_exact_and_dense_references():
+    """Isotropic twist: the error against the SOCP is the inscribed-polygon loss 1 - cos(pi/n_s) when
+    the needed friction falls mid-edge; against a dense pyramid it tends to the same number."""
+    ns = [4, 8, 16]
+    g = cylinder_grasp(0.01, 0.4, 10.0, n_sides=16, roll=np.pi / 16)  # mid-edge for 16 sides
+    exact = fg.pyramid_errors(g, [TWIST], [16])
+    assert exact[0, 0] == pytest.approx(-(1 - np.cos(np.pi / 16)), abs=1e-7)
+    dense = fg.pyramid_errors(g, [TWIST], ns, reference=2048)
+    socp = fg.pyramid_errors(g, [TWIST], ns)
+    assert np.allclose(dense, socp, atol=2e-6)
+    assert np.all(socp <= 1e-7)  # an inscribed pyramid never claims more than the cone
+    with pytest.raises(ValueError, match="reference"):
+        fg.pyramid_errors(g, [TWIST], ns, reference="exact")
+
+
+@settings(max_examples=10, deadline=None)
+@given(scale=st.floats(0.1, 20.0), seed=st.integers(0, 1000))
+def test_scaling_every_limit_together_scales_w_star(scale, seed):
+    """Normal, total and actuator limits all scaled by k: the feasible forces scale by k, so does w*."""
+    J = np.array(fg.paper.CRS_JACOBIAN).T
+    rng = np.random.default_rng(seed)
+    g = steel_grasp(f=6.0, jacobian=J, actuator_limits=[[-2.0, 3.0], [-4.0, 1.5]], max_total_normal_force=9.0)
+    gk = g.with_limits(max_normal_force=6.0 * scale, max_total_normal_force=9.0 * scale,
+                       actuator_limits=np.array([[-2.0, 3.0], [-4.0, 1.5]]) * scale)
+    d = np.concatenate([rng.normal(size=3), rng.normal(size=3) * 0.01])
+    for comp in ("all", "moment"):
+        base = fg.max_wrench(g, d, comp)
+        assert base.value > 0 or comp == "all"  # a random 6-D direction may leave the 5-D span
+        assert fg.max_wrench(gk, d, comp).value == pytest.approx(scale * base.value, rel=1e-6, abs=1e-12)

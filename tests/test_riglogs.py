@@ -14,8 +14,8 @@ from scipy.spatial.transform import Rotation
 from fracgrasp.riglogs import (
     RIG_LOG_COLUMNS,
     RigLogError,
-    finger_forces,
     extract_sliding,
+    finger_forces,
     load_rig_log,
     read_log_header,
     sliding_table,

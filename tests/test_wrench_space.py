@@ -15,6 +15,7 @@ def test_two_contact_gws_spans_five_dimensions_without_the_line_torque():
     assert at_O.dim == 5 and np.abs(at_O.polytope.U.T @ line_torque).max() < 1e-9
     gws = fg.grasp_wrench_space(steel_grasp(), "Linf")  # 5 mm above O: not normal, but still not reachable
     assert gws.dim == 5 and gws.reach(line_torque)[0] == 0.0
+    assert "spans 5 of 6" in gws.span_note
     assert fg.max_wrench(steel_grasp(), line_torque).status == "zero"
 
 
