@@ -139,13 +139,21 @@ def _kernel_config():
     Dask worker included), so the kernel needs no TCP port; over TCP, ipykernel
     warns on every start that the channel is unencrypted, which in a batch is
     one identical warning per report.  Unix-domain sockets live in Jupyter's
-    runtime folder (user-only permissions) and bring no such warning.
+    runtime folder (user-only permissions) and bring no such warning.  Each
+    kernel gets its own absolute socket prefix: parallel kernels must not share
+    sockets, and the kernel's working directory differs from the caller's.
     """
+    import uuid
+
+    from jupyter_core.paths import jupyter_runtime_dir
     from traitlets.config import Config
 
     config = Config()
     if os.name == "posix":
+        runtime = Path(jupyter_runtime_dir())
+        runtime.mkdir(parents=True, exist_ok=True, mode=0o700)
         config.KernelManager.transport = "ipc"
+        config.KernelManager.ip = str(runtime / f"fracgrasp-{uuid.uuid4().hex[:12]}")
     return config
 
 
@@ -461,15 +469,20 @@ def notebook_to_html(notebook: Path, output: Path, *, show_code: bool = False) -
     loaded from anywhere (nbconvert's CDN scripts for require.js, MathJax,
     mermaid and widgets are left out, so LaTeX in Markdown stays as typed).
     Code cells are hidden unless ``show_code``; the report reads as a document.
+    A report that failed ends at the failing cell, with its error.
     """
     import nbformat
     from nbconvert import HTMLExporter
     from traitlets.config import Config
 
     nb = nbformat.read(str(notebook), as_version=4)
+    # A report that stopped shows where and why (report_stage's message and the error);
+    # the sections it never reached are left out, and so is papermill's banner, which
+    # points at a code cell the reader cannot see.
+    nb.cells = [c for c in nb.cells if c.metadata.get("papermill", {}).get("status") != "pending"]
     config = Config()
     # The template's how-to-use notes are for people editing the template, not for readers.
-    config.TagRemovePreprocessor.remove_cell_tags = ("template-note",)
+    config.TagRemovePreprocessor.remove_cell_tags = ("template-note", "papermill-error-cell-tag")
     config.TagRemovePreprocessor.enabled = True
     exporter = HTMLExporter(
         config=config,
@@ -771,6 +784,8 @@ def write_index(results: Sequence[JobResult], out: str | Path, pending: Sequence
             v = row.get(c)
             if c == "report" and v:
                 cells.append(f'<td><a href="{html.escape(str(v))}">report</a></td>')
+            elif c == "crop" and row.get("report"):  # the name links too: the report column is far right
+                cells.append(f'<td><a href="{html.escape(str(row["report"]))}">{html.escape(_fmt(v))}</a></td>')
             elif c == "status":
                 cls = "ok" if v == "ok" else "failed"
                 extra = " (unchanged)" if res.skipped else ""

@@ -58,7 +58,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from .riglogs import RigLogError
+from .riglogs import FT_FORCE_COLUMNS, FT_TORQUE_COLUMNS, RigLogError, read_log_header
 
 __all__ = [
     "STEEL_HARDENING_RATIO",
@@ -83,6 +83,11 @@ __all__ = [
     "SHIPPED_LOG_SETTINGS",
     "PAPER_LOG_NAMES",
     "write_paper_logs",
+    "FINAL_DROP_FRACTION",
+    "DROP_MIN_FRACTION",
+    "GREENSTICK_MAX_FRACTION",
+    "YIELD_STIFFNESS_FRACTION",
+    "plot_failure_log",
 ]
 
 STEEL_HARDENING_RATIO = 0.01
@@ -116,6 +121,20 @@ FAILURE_LOG_FORMAT = "fracgrasp-failurelog/1"
 NEGATIVE_NORMAL_TOL_N = 0.5
 """A normal-force reading below -(0.5 N + 1 % of the column's largest |value|) is an error:
 a load cell at zero load reads noise and drift around zero, not a pull."""
+
+FINAL_DROP_FRACTION = 0.1
+"""A brittle test has failed when the moment falls below this fraction of its peak (the final drop)."""
+
+DROP_MIN_FRACTION = 0.02
+"""Smallest decrease, as a fraction of the running peak, that :func:`detect_drops` calls a drop."""
+
+GREENSTICK_MAX_FRACTION = 0.5
+"""A drop before the final one that loses less than this fraction of the peak is a greenstick (partial) drop."""
+
+YIELD_STIFFNESS_FRACTION = 0.5
+"""Yield is seen in a ductile trace where its tangent stiffness falls below this fraction of the initial one."""
+
+_WOOD_STEP_SPAN = 1.3  # paper_experiment: Wood's step is sized for 1.3 x the elastic first-rupture rotation
 
 PHASES = ("load", "unload", "hold")
 """Values of a failure log's ``phase`` column: turning forward, turning back, after failure."""
@@ -225,6 +244,33 @@ class SteelBending:
         """Curvature left after unloading from ``kappa_max`` to zero moment, 1/m."""
         return float(kappa_max - self.monotonic_moment(kappa_max) / self.EI)
 
+    def curvature_at_permanent_strain(self, strain: float) -> float:
+        """The ``kappa_max`` (1/m) whose elastic unloading leaves the permanent outer-fibre strain ``strain``.
+
+        Inverts ``(kappa - M(kappa) / EI) c = strain``; the left side is 0 up
+        to first yield and increases after it (the tangent stiffness is below EI).
+
+        Examples
+        --------
+        >>> s = SteelBending(207e9, 220e6, 0.003, 0.005)
+        >>> k = s.curvature_at_permanent_strain(0.002)
+        >>> round(s.permanent_curvature(k) * s.radius, 9)
+        0.002
+        """
+        strain = _positive("strain", strain)
+        return _invert_increasing(lambda k: self.permanent_curvature(k) * self.radius, strain, self.kappa_y)
+
+    def curvature_at_moment(self, moment: float) -> float:
+        """The curvature (1/m) at which the monotonic moment reaches ``moment`` (N·m, > 0).
+
+        Raises ``ValueError`` if ``moment`` is not below the limit moment
+        (``4 (E - E_t) eps_y c^3 / 3`` without hardening).
+        """
+        moment = _positive("moment", moment)
+        if self.hardening_modulus == 0 and moment >= 4 * self.yield_strength * self.radius**3 / 3:
+            raise ValueError(f"moment {moment!r} N·m is not below the fully plastic moment of the section")
+        return _invert_increasing(lambda k: float(self.monotonic_moment(k)), moment, self.kappa_y)
+
     def state(self) -> _SteelState:
         return _SteelState(self)
 
@@ -232,6 +278,20 @@ class SteelBending:
         """Moments along a path of rotations ``angles`` (rad), history included."""
         st = self.state()
         return np.array([st.update(a) for a in np.asarray(angles, dtype=float)])
+
+
+def _invert_increasing(f, target: float, x0: float) -> float:
+    """Solve ``f(x) = target`` for a non-decreasing ``f`` on x > 0, bracketing by doubling from ``x0``."""
+    from scipy.optimize import brentq
+
+    lo, hi = 0.0, float(x0)
+    for _ in range(200):
+        if f(hi) >= target:
+            break
+        lo, hi = hi, 2 * hi
+    else:
+        raise ValueError(f"target {target!r} not reached")
+    return float(brentq(lambda x: f(x) - target, lo, hi, xtol=1e-14 * hi, rtol=1e-13))
 
 
 class _SteelState:
@@ -585,7 +645,7 @@ def run_failure_experiment(
     the trace itself shows the permanent set of ``offset_strain`` at the outer
     fibre (estimated as ``(phi - M / k_0) c / l`` with ``k_0`` the initial slope
     of the trace), then turned back until the moment vanishes; a brittle one
-    is loaded until the moment has dropped below 10 % of its peak, then held
+    is loaded until the moment has dropped below :data:`FINAL_DROP_FRACTION` of its peak, then held
     ``hold_steps`` more steps.  ``max_angle`` bounds the motion (Δ or Θ of
     eq. 9): reaching it ends the run without failure.
 
@@ -669,7 +729,7 @@ def run_failure_experiment(
             if reaction.ductile:
                 if k0 and (phi - M / k0) * _fibre(reaction) / reaction.length >= offset_strain:
                     phase = "unload"
-            elif peak > 0 and M < 0.1 * peak:
+            elif peak > 0 and M < FINAL_DROP_FRACTION * peak:
                 phase = "hold"
         elif phase == "unload":
             if M <= 0:
@@ -678,7 +738,7 @@ def run_failure_experiment(
         if phase == "hold":
             hold += 1
             if hold > hold_steps:
-                reason = "failed (moment dropped below 10 % of its peak)"
+                reason = f"failed (moment dropped below {FINAL_DROP_FRACTION:.0%} of its peak)"
                 break
     data = pd.DataFrame(rows)
     if robot is None:
@@ -737,7 +797,7 @@ def _row(k, dt, phi, phase, f_local, arm, status) -> dict:
         row[f"contact{i}_fb_N"] = f[1]
         row[f"contact{i}_fn_N"] = f[2]
     ft, tau = arm if arm is not None else (None, None)
-    for j, name in enumerate(("ft_fx_N", "ft_fy_N", "ft_fz_N", "ft_tx_Nm", "ft_ty_Nm", "ft_tz_Nm")):
+    for j, name in enumerate(FT_FORCE_COLUMNS + FT_TORQUE_COLUMNS):
         row[name] = np.nan if ft is None else ft[j]
     for j in range(7):
         row[f"tau_a{j + 1}_Nm"] = np.nan if tau is None else tau[j]
@@ -837,16 +897,12 @@ def paper_experiment(name: str, *, robot=None, seed: int = 0, steps: int = 150, 
         c = geo[name]["radius"]
         reaction = SteelBending(mat.youngs_modulus, mat.S_y, c, length)
         half, center, axis = c, (0.0, 0.0, length), (0.0, 1.0, 0.0)
-        k_y = reaction.kappa_y
-        # Rotation at the offset set: solve (kappa - M/EI) c = offset on a grid.
-        kap = np.linspace(k_y, 50 * k_y, 4000)
-        kap_stop = kap[np.argmax((kap - reaction.monotonic_moment(kap) / reaction.EI) * c >= OFFSET_STRAIN)]
-        phi_f = kap_stop * length
+        phi_f = reaction.curvature_at_permanent_strain(OFFSET_STRAIN) * length
     elif name == "wood":
         h = geo[name]["side"]
         reaction = WoodBending(mat.youngs_modulus, mat.S_u, h, length, seed=seed)
         half, center, axis = h / 2, (0.0, 0.0, length), (0.0, 1.0, 0.0)
-        phi_f = reaction.M_u / (mat.youngs_modulus * reaction.I) * length * 1.3
+        phi_f = reaction.M_u / (mat.youngs_modulus * reaction.I) * length * _WOOD_STEP_SPAN
     else:
         rs, rf = geo[name]["stem_radius"], geo[name]["fruit_radius"]
         reaction = PedicelTorsion(mat.R, mat.S_u, rs, length)
@@ -952,20 +1008,22 @@ class FailureLog:
         cols = [[f"contact{i}_{a}_N" for a in ("ft", "fb", "fn")] for i in range(1, self.n_contacts + 1)]
         return np.stack([self.data[c].to_numpy(dtype=float) for c in cols], axis=1)
 
+    def contact_forces_object(self) -> np.ndarray:
+        """(n, n_c, 3) forces ``R_i f_i`` in the grasped part's frame at O, ``R_i = [t_i, b_i, n_i]``, N."""
+        f = self.contact_forces_local()
+        R = np.stack([np.column_stack([t, np.cross(n, t), n]) for _, n, t in self.contacts])
+        return np.einsum("cij,kcj->kci", R, f)
+
     def moment_about_axis(self) -> np.ndarray:
         """Moment about the motion axis at O applied by the contacts, from the logged forces, N·m.
 
-        ``M = a . sum_i p_i x (R_i f_i)``, ``R_i = [t_i, b_i, n_i]`` in the
-        grasped part's frame (it turns with the grasp; the axis component of
-        the moment is unchanged by a rotation about the axis).
+        ``M = a . sum_i p_i x (R_i f_i)`` in the grasped part's frame (it turns
+        with the grasp; the axis component of the moment is unchanged by a
+        rotation about the axis).
         """
-        f = self.contact_forces_local()
-        total = np.zeros(len(self.data))
-        for i, (p, n, t) in enumerate(self.contacts):
-            R = np.column_stack([t, np.cross(n, t), n])
-            fw = f[:, i, :] @ R.T
-            total += np.cross(p, fw) @ self.axis
-        return total
+        fo = self.contact_forces_object()
+        P = np.array([p for p, _, _ in self.contacts])
+        return np.einsum("kci,i->k", np.cross(P[None, :, :], fo), self.axis)
 
 
 def _meta_vector(path, meta, key) -> np.ndarray:
@@ -991,16 +1049,7 @@ def load_failure_log(path) -> FailureLog:
         increasing, negative normal force.
     """
     path = Path(path)
-    meta, n_header = {}, 0
-    with open(path, encoding="utf-8") as fh:
-        for line in fh:
-            if not line.startswith("#"):
-                break
-            n_header += 1
-            body = line[1:].strip()
-            if ":" in body:
-                key, value = body.split(":", 1)
-                meta[key.strip().lower()] = value.strip()
+    meta, n_header = read_log_header(path)
     if meta.get("format") != FAILURE_LOG_FORMAT:
         raise RigLogError(path, f"header 'format' must be {FAILURE_LOG_FORMAT!r}, got {meta.get('format')!r}", line=1)
     if "simulated" not in meta:
@@ -1014,6 +1063,12 @@ def load_failure_log(path) -> FailureLog:
     contacts = [tuple(_meta_vector(path, meta, f"contact{i}_{k}") for k in ("position_m", "normal", "tangent"))
                 for i in range(1, n_c + 1)]
     axis = _meta_vector(path, meta, "axis_object")
+    if np.linalg.norm(axis) == 0:
+        raise RigLogError(path, f"header 'axis_object' must be a non-zero vector, got {meta['axis_object']!r}")
+    for i, (_, n, t) in enumerate(contacts, start=1):
+        if np.linalg.norm(n) == 0 or np.linalg.norm(t) == 0 or abs(float(n @ t)) > 1e-6 * np.linalg.norm(n) * np.linalg.norm(t):
+            raise RigLogError(path, f"header contact{i}_normal and contact{i}_tangent must be non-zero and perpendicular, "
+                              f"got {n.tolist()} and {t.tolist()}")
     raw = pd.read_csv(path, skiprows=n_header, dtype=str, keep_default_na=False)
     raw.columns = [str(c).strip() for c in raw.columns]
     header_line = n_header + 1
@@ -1030,12 +1085,12 @@ def load_failure_log(path) -> FailureLog:
             data[col] = raw[col].str.strip().str.lower()
             continue
         values = pd.to_numeric(raw[col].str.strip(), errors="coerce")
-        bad = values.isna().to_numpy().copy()
+        bad = ~np.isfinite(values.to_numpy(dtype=float))
         if col.startswith(("ft_", "tau_")):
             bad &= ~raw[col].str.strip().str.lower().isin(["", "nan"]).to_numpy()  # optional arm columns may be empty
         if bad.any():
             i = int(np.flatnonzero(bad)[0])
-            raise RigLogError(path, f"non-numeric or missing value {raw[col].iloc[i]!r}", column=col,
+            raise RigLogError(path, f"non-numeric, infinite or missing value {raw[col].iloc[i]!r}", column=col,
                               row=i + 1, line=header_line + i + 1)
         data[col] = values.astype(float)
     bad = ~data["phase"].isin(PHASES).to_numpy()
@@ -1064,7 +1119,7 @@ def load_failure_log(path) -> FailureLog:
 # ---------------------------------------------------------------------------
 
 
-def detect_drops(moment: np.ndarray, min_fraction: float = 0.02, window: int = 1) -> list[tuple[int, float]]:
+def detect_drops(moment: np.ndarray, min_fraction: float = DROP_MIN_FRACTION, window: int = 1) -> list[tuple[int, float]]:
     """Sudden drops of a loading trace: (index, fraction of the running peak lost) pairs.
 
     A drop at index ``k`` is a decrease ``M[k - window] - M[k]`` larger than
@@ -1115,7 +1170,7 @@ class FailureAnalysis:
     drops : tuple of (int, float)
         Brittle: the drops (index, fraction of the running peak).
     final_drop_index : int or None
-        The drop that takes the moment below 10 % of the peak.
+        The drop that takes the moment below :data:`FINAL_DROP_FRACTION` of the peak.
     greenstick_drops : tuple of (int, float)
         Partial drops before the final one.
     failed : bool
@@ -1185,7 +1240,7 @@ def analyse_failure_log(log: FailureLog, section=None) -> FailureAnalysis:
                 break
         if k0:
             for a, b in zip(idx[1:-1], idx[2:], strict=False):
-                if (M[b] - M[a]) / (phi[b] - phi[a]) < 0.5 * k0:
+                if (M[b] - M[a]) / (phi[b] - phi[a]) < YIELD_STIFFNESS_FRACTION * k0:
                     yield_index = int(b)
                     break
         mu, pu = M[unload], phi[unload]
@@ -1200,13 +1255,62 @@ def analyse_failure_log(log: FailureLog, section=None) -> FailureAnalysis:
     else:
         drops = tuple(detect_drops(M))
         for i, _frac in drops:
-            if M[i] < 0.1 * Mp:
+            if M[i] < FINAL_DROP_FRACTION * Mp:
                 final = i
                 break
-        green = tuple((i, f) for i, f in drops if final is not None and i < final and f < 0.5)
+        green = tuple((i, f) for i, f in drops if final is not None and i < final and f < GREENSTICK_MAX_FRACTION)
         failed = final is not None
     return FailureAnalysis(mode, Mp, ip, float(phi[ip]), float(stress), float(stress_cyl), yield_index,
                            permanent_set, drops, final, green, bool(failed))
+
+
+def plot_failure_log(log: FailureLog, analysis: FailureAnalysis | None = None, axes=None, title: str = ""):
+    """Fig. 10 panel: contact forces over time (left) and the moment at O against the rotation (right).
+
+    The left plot marks the peak, the yield seen in the trace, the greenstick
+    drops and the final drop; the right one the permanent set.  For a twist
+    the tangential force of finger 1 is drawn too (the forces that twist the
+    stem).  Returns the figure.
+
+    Parameters
+    ----------
+    log : FailureLog
+    analysis : FailureAnalysis, optional
+        Default :func:`analyse_failure_log` of ``log``.
+    axes : pair of matplotlib Axes, optional
+        Default: a new 11 x 3.6 in figure.
+    """
+    import matplotlib.pyplot as plt
+
+    a = analyse_failure_log(log) if analysis is None else analysis
+    if axes is None:
+        fig, axes = plt.subplots(1, 2, figsize=(11, 3.6), layout="constrained")
+    ax, ax2 = axes
+    t = log.data["time_s"].to_numpy()
+    f = log.contact_forces_local()
+    for i in range(log.n_contacts):
+        ax.plot(t, f[:, i, 2], label=f"finger {i + 1} normal force")
+    if a.mode == "twist":
+        ax.plot(t, np.hypot(f[:, 0, 0], f[:, 0, 1]), "--", label="finger 1 tangential force")
+    ax.axvline(t[a.peak_index], color="grey", lw=0.8, ls=":")
+    if a.yield_index is not None:
+        ax.axvline(t[a.yield_index], color="k", lw=1, ls="--", label="yield seen in the trace")
+    for i, frac in a.greenstick_drops:
+        ax.axvline(t[i], color="tab:green", lw=1, label=f"greenstick drop ({frac:.0%})")
+    if a.final_drop_index is not None:
+        ax.axvline(t[a.final_drop_index], color="tab:red", lw=1, label="failure (final drop)")
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("contact force (N)")
+    ax.set_title(title)
+    ax.legend(fontsize=7)
+    ax2.plot(np.degrees(log.data["angle_rad"].to_numpy()), log.moment_about_axis())
+    ax2.set_xlabel("rotation about O (deg)")
+    ax2.set_ylabel(("bending" if a.mode == "bend" else "twisting") + " moment at O (N m)")
+    if a.permanent_set is not None:
+        ax2.axvline(math.degrees(a.permanent_set), color="tab:purple", lw=1,
+                    label=f"permanent set {math.degrees(a.permanent_set):.3f} deg")
+        ax2.legend(fontsize=7)
+    return ax.figure
 
 
 SHIPPED_LOG_SETTINGS = {"seed": 0, "steps": 150, "noise_N": 0.02}

@@ -160,7 +160,11 @@ def von_mises_stress(sigma_A, sigma_B):
     """
     sa = np.asarray(sigma_A, dtype=float)
     sb = np.asarray(sigma_B, dtype=float)
-    out = np.sqrt(np.maximum(sa * sa - sa * sb + sb * sb, 0.0))
+    # Scaled by the larger magnitude so squares neither underflow nor overflow.
+    m = np.maximum(np.abs(sa), np.abs(sb))
+    safe = np.where(m > 0, m, 1.0)
+    a, b = sa / safe, sb / safe
+    out = m * np.sqrt(np.maximum(a * a - a * b + b * b, 0.0))
     return float(out) if out.ndim == 0 else out
 
 
@@ -209,7 +213,7 @@ def failure_index(material: Material, sigma, tau, criterion: str | None = None):
     sigma = np.asarray(sigma, dtype=float)
     tau = np.asarray(tau, dtype=float)
     if criterion == "von_mises":
-        g = np.sqrt(sigma * sigma + 3.0 * tau * tau) / material.S_y
+        g = np.hypot(sigma, math.sqrt(3.0) * tau) / material.S_y  # sqrt(sigma^2 + 3 tau^2), no underflow
     elif criterion == "modified_mohr":
         sa, sb = principal_stresses(np.abs(sigma), tau)
         g = np.maximum(sa, -sb) / material.S_u

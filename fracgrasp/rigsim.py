@@ -245,12 +245,12 @@ times its design value, and the derivative term acts with
 ``k_c K_d = 33 * 20 rad/s * 0.02 s ~ 13``.  Fed the differenced raw load-cell
 reading (``use_kalman=False``) the loop is past its stability limit at the
 1 kHz sample rate and settles into a limit cycle: the finger bounces off the
-surface about a third of the sliding time, at every set-point, and (unlike the
+surface a quarter to a half of the sliding time, at every set-point, and (unlike the
 paper's explanation) with or without load-cell noise, so it is the gain on an
 unfiltered derivative, which noise then excites, not noise alone.  With the
 Kalman filter (its process noise ``kalman_q`` raised to a ~30 Hz bandwidth
 for this faster loop) the force rate is smoothed, the loop is stable and the
-finger stays in contact (force scatter a few % of the set-point).  Use it with
+finger stays in contact (load-cell scatter 5-15 % of the set-point).  Use it with
 ``stiffness_N_per_m=HARD_SURFACE_STIFFNESS_N_PER_M``; ``replace(CHATTER_PARAMETERS,
 use_kalman=False)`` gives the chattering loop.
 """
@@ -469,6 +469,8 @@ def run_metadata(run: RigRun, seed: int, index: int, truth: AnisotropicFriction,
         "contact_tangent_x_ft": " ".join(f"{c:g}" for c in p.contact_tangent_x_ft),
         "sample_rate_hz": p.log_rate_hz,
         "kalman_filter": "yes" if p.use_kalman else "no",
+        **({} if p.gain_design_stiffness_N_per_m is None
+           else {"gain_design_stiffness_N_per_m": p.gain_design_stiffness_N_per_m}),
     }
 
 

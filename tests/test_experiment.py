@@ -60,6 +60,23 @@ def test_steel_unloading_is_elastic_and_leaves_the_predicted_set():
     assert np.interp(0.0, M[50:][::-1], down[::-1]) == pytest.approx(set_angle, rel=1e-6)
 
 
+@settings(max_examples=20, deadline=None)
+@given(strain=st.floats(1e-5, 0.02), hardening=st.sampled_from([0.0, 0.01, 0.05]))
+def test_steel_inversions_round_trip(strain, hardening):
+    model = X.SteelBending(**STEEL, hardening_modulus=hardening * STEEL["youngs_modulus"])
+    k = model.curvature_at_permanent_strain(strain)
+    assert k > model.kappa_y
+    assert model.permanent_curvature(k) * model.radius == pytest.approx(strain, rel=1e-9)
+    M = model.monotonic_moment(k)
+    assert model.curvature_at_moment(M) == pytest.approx(k, rel=1e-9)
+
+
+def test_steel_limit_moment_is_not_reached_without_hardening():
+    model = X.SteelBending(**STEEL, hardening_modulus=0.0)
+    with pytest.raises(ValueError, match="fully plastic"):
+        model.curvature_at_moment(16 / (3 * math.pi) * model.M_y)
+
+
 @pytest.fixture(scope="module")
 def steel_trace():
     return X.paper_experiment("steel")
@@ -219,6 +236,24 @@ def test_wrist_reading_balances_the_contact_moment():
     np.testing.assert_allclose(log.data["actuator1_effort"], -fn.sum(axis=1), atol=1e-6)
 
 
+def test_fig10_panel_marks_what_the_analysis_found(wood_trace):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    log = _roundtrip(wood_trace)
+    a = X.analyse_failure_log(log)
+    fig = X.plot_failure_log(log, a, title="wood")
+    ax, ax2 = fig.axes[:2]
+    # One curve per finger; vertical markers: the peak, each greenstick drop, the final drop.
+    curves = [ln for ln in ax.get_lines() if len(ln.get_xdata()) == len(log.data)]
+    assert len(curves) == log.n_contacts
+    assert len(ax.get_lines()) - len(curves) == 1 + len(a.greenstick_drops) + 1
+    np.testing.assert_allclose(ax2.get_lines()[0].get_ydata(), log.moment_about_axis())
+    plt.close(fig)
+
+
 # --- logs ----------------------------------------------------------------------------------------
 
 
@@ -235,6 +270,7 @@ def test_log_header_says_simulated(steel_trace, tmp_path):
         (lambda rows, h: rows.__setitem__(3, rows[3].replace(rows[3].split(",")[1], "abc", 1)), "angle_rad", 3),
         (lambda rows, h: rows.__setitem__(4, rows[4].replace(",load,", ",spin,")), "phase", 4),
         (lambda rows, h: rows.__setitem__(5, "0" + rows[5][rows[5].index(","):]), "time_s", 5),
+        (lambda rows, h: rows.__setitem__(6, rows[6].replace(rows[6].split(",")[1], "inf", 1)), "angle_rad", 6),
     ],
 )
 def test_loader_errors_name_file_column_and_row(wood_trace, tmp_path, edit, column, row):
@@ -256,6 +292,17 @@ def test_loader_rejects_a_missing_column(wood_trace, tmp_path):
     path = X.write_failure_log(tmp_path / "missing_simulated.csv", trace)
     with pytest.raises(fracgrasp.RigLogError, match="column 'contact2_fn_N'.*missing required column"):
         X.load_failure_log(path)
+
+
+@pytest.mark.parametrize("key, value", [("axis_object", "0 0 0"), ("contact1_tangent", "0 0 1 2"),
+                                        ("contact2_tangent", "1 0 0.5")])
+def test_loader_rejects_bad_header_vectors(wood_trace, tmp_path, key, value):
+    meta = {**wood_trace.metadata, key: value}
+    trace = X.ExperimentTrace(wood_trace.data, meta, wood_trace.true_moment, wood_trace.status, False, "")
+    path = X.write_failure_log(tmp_path / "bad_header_simulated.csv", trace)
+    with pytest.raises(fracgrasp.RigLogError) as err:
+        X.load_failure_log(path)
+    assert str(path) in str(err.value) and key in str(err.value)
 
 
 def test_shipped_logs_are_simulated_and_agree_with_a_fresh_run():

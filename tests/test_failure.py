@@ -72,7 +72,8 @@ def test_von_mises_of_principal_stresses(sigma, tau):
     sa, sb = principal_stresses(sigma, tau)
     assert sa >= sb
     assert sa + sb == pytest.approx(sigma, abs=1e-6 * (abs(sigma) + abs(tau)) + 1e-300)
-    assert von_mises_stress(sa, sb) == pytest.approx(math.sqrt(sigma**2 + 3 * tau**2), rel=1e-9, abs=1e-300)
+    # hypot: sigma**2 would underflow for the tiny stresses hypothesis tries
+    assert von_mises_stress(sa, sb) == pytest.approx(math.hypot(sigma, math.sqrt(3) * tau), rel=1e-9, abs=1e-300)
 
 
 @given(sigma=stress, tau=stress, ratio=st.floats(1.0, 5.0))

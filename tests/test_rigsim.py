@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -14,7 +15,9 @@ from fracgrasp.friction import AnisotropicFriction, load_friction_table
 from fracgrasp.identification import fit_friction, validate_friction
 from fracgrasp.riglogs import RigLog, load_rig_log, load_rig_logs, sliding_table
 from fracgrasp.rigsim import (
+    CHATTER_PARAMETERS,
     EXTRA_VALIDATION_DIRECTION_DEG,
+    HARD_SURFACE_STIFFNESS_N_PER_M,
     IDENTIFICATION_SETPOINTS_N,
     RIG_LOG_DIR,
     RigParameters,
@@ -168,3 +171,24 @@ def test_parameters_are_validated():
         RigParameters(contact_normal_ft=(0.0, 1.0, 0.0), contact_tangent_x_ft=(0.0, 1.0, 0.0))
     with pytest.raises(ValueError, match="purpose"):
         RigRun("steel", 30.0, 1.0, "other")
+
+
+def _bounce_fraction(params, setpoint, seed, stiffness=HARD_SURFACE_STIFFNESS_N_PER_M):
+    """Fraction of logged sliding samples where the load cell reads under 20 % of the set-point (finger off)."""
+    df = simulate_run(TRUTH["steel"], 90.0, setpoint, np.random.default_rng(seed),
+                      stiffness_N_per_m=stiffness, params=params)
+    raw = df.loc[df["phase"] == "slide", "normal_raw_N"].to_numpy()
+    return float(np.mean(raw < 0.2 * setpoint)), float(raw.std() / setpoint)
+
+
+@pytest.mark.parametrize("setpoint", [1.0, 3.0])
+def test_one_tuning_on_a_hard_surface_chatters_without_the_kalman_filter(setpoint):
+    off, spread = _bounce_fraction(replace(CHATTER_PARAMETERS, use_kalman=False), setpoint, seed=4)
+    assert off > 0.15 and spread > 0.5  # bouncing: out of contact for a good part of the slide
+    off, spread = _bounce_fraction(CHATTER_PARAMETERS, setpoint, seed=4)
+    assert off == 0.0 and spread < 0.25  # the filtered loop holds contact
+    # Gains tuned for the surface actually pressed (the default) do not chatter, filtered or not.
+    for use_kalman in (True, False):
+        off, spread = _bounce_fraction(replace(CHATTER_PARAMETERS, use_kalman=use_kalman,
+                                               gain_design_stiffness_N_per_m=None), setpoint, seed=4)
+        assert off == 0.0 and spread < 0.1

@@ -86,6 +86,26 @@ def test_shoulder_rotation_swings_the_flange_on_a_circle(lwr, angle_deg):
     assert p == pytest.approx([L * math.sin(th), 0.0, 0.3105 + L * math.cos(th)], abs=1e-12)
 
 
+def test_ft_sensor_and_load_cell_frames(lwr):
+    q = robots.neutral_configuration(lwr, 0.02)
+    flange = robots.frame_placement(lwr, q, lwr.flange_frame)
+    ft = robots.frame_placement(lwr, q, lwr.ft_frame)
+    # The F/T measurement frame is on the sensor's tool face, on the flange axis.
+    np.testing.assert_allclose(ft.translation, flange.translation + [0, 0, robots.ATI_HEIGHT_M], atol=1e-12)
+    np.testing.assert_allclose(ft.rotation, flange.rotation, atol=1e-12)
+    P = robots.contact_positions(lwr, q)
+    assert np.linalg.norm(P[0] - P[1]) == pytest.approx(2 * 0.02, abs=1e-12)  # gap = 2 x opening
+    for i, (contact, cell) in enumerate(zip(lwr.contact_frames, lwr.load_cell_frames, strict=True)):
+        C = robots.frame_placement(lwr, q, contact)
+        L = robots.frame_placement(lwr, q, cell)
+        inward = (P[1 - i] - P[i]) / np.linalg.norm(P[1 - i] - P[i])
+        np.testing.assert_allclose(C.rotation[:, 0], inward, atol=1e-12)  # x = inward normal
+        np.testing.assert_allclose(L.rotation[:, 0], inward, atol=1e-12)  # the cell senses along it
+        # The cell sits behind the pad: pad plate + half the cell thickness outward.
+        behind = robots.CRS_PAD_M[0] + robots.CRS_LOAD_CELL_M / 2
+        np.testing.assert_allclose(L.translation, C.translation - behind * inward, atol=1e-12)
+
+
 # --- hand Jacobian and transmission -------------------------------------------
 
 
@@ -174,12 +194,9 @@ def test_grasp_frame_sits_between_the_pads(lwr, panda):
 @pytest.mark.parametrize("name", ["lwr", "panda"])
 def test_ik_reaches_random_reachable_poses(name, lwr, panda):
     robot = lwr if name == "lwr" else panda
-    rng = np.random.default_rng(7)
     q0 = robots.neutral_configuration(robot, 0.01, ready=True)
     n, successes = 8, 0
-    for k in range(n):
-        q_true = _random_q(robot, rng)
-        target = robots.frame_placement(robot, q_true, robot.grasp_frame)
+    for k, (_, target) in enumerate(robots.random_reachable_targets(robot, n, seed=7)):
         res = robots.solve_ik(robot, target, q0=q0, seed=k)
         if res.success:
             successes += 1
@@ -190,6 +207,28 @@ def test_ik_reaches_random_reachable_poses(name, lwr, panda):
             assert np.all(res.q >= robot.model.lowerPositionLimit - 1e-12)
             assert np.all(res.q <= robot.model.upperPositionLimit + 1e-12)
     assert successes >= n - 1, f"IK reached only {successes}/{n} reachable poses"
+    rate = robots.ik_success_rate(robot, n, seed=7)  # the same tries, counted by the package
+    assert (rate.n, rate.reached) == (n, successes) and rate.rate == successes / n
+
+
+@pytest.mark.parametrize("margin, reachable", [(-0.01, True), (0.01, False)])
+def test_ik_at_the_edge_of_the_workspace(lwr, margin, reachable):
+    # Stretched straight out sideways from the shoulder (A2 at 90 deg), the grasp
+    # frame is shoulder-to-flange 0.868 m plus the tool length away, pointing outward.
+    # 1 cm inside that sphere the pose is reached; 1 cm outside it must be reported
+    # unreachable, not returned 1 cm off.
+    q = robots.neutral_configuration(lwr, 0.01)
+    q[lwr.joint_q_index("lwr_a2_joint")] = math.pi / 2
+    straight = robots.frame_placement(lwr, q, lwr.grasp_frame)
+    shoulder = np.array([0.0, 0.0, 0.3105])
+    tool = robots.ATI_HEIGHT_M + robots.CRS_BODY_SIZE_M[2] + robots.CRS_FINGER_LENGTH_M
+    reach = np.linalg.norm(straight.translation - shoulder)
+    assert reach == pytest.approx(0.40 + 0.39 + 0.078 + tool, abs=1e-12)
+    target = pin.SE3(straight.rotation, shoulder + (reach + margin) * np.array([1.0, 0.0, 0.0]))
+    res = robots.solve_ik(lwr, target, seed=1, restarts=3)
+    assert res.success == reachable, res.reason
+    if not reachable:
+        assert "unreachable" in res.reason and res.position_error >= 0.01 - 1e-6
 
 
 def test_ik_reports_unreachable_pose_instead_of_a_wrong_one(lwr):
@@ -283,6 +322,23 @@ def test_motion_beyond_delta_is_marked(lwr, bench):
                                  opening=0.003, n_steps=2)
     assert res.reachable and not res.motion_ok
     assert "motion limit" in res.reason
+
+
+def test_failure_motion_is_followed_without_jumping_branches(lwr, bench):
+    # The path is followed by warm-started IK only: each checked point stays close
+    # in joint space to the previous one (a random restart would land anywhere).
+    origin, grasp = bench
+    target = origin * grasp
+    q0 = robots.solve_ik(lwr, target, q0=robots.neutral_configuration(lwr, 0.003, ready=True)).q
+    axis = np.array([1.0, 0.0, 0.0])
+    q, why = robots._follow_path(lwr, target, axis, origin.translation, 0.0, math.radians(10), q0, seed=0)
+    assert q is not None, why
+    moved = robots.rotation_about_point(axis, math.radians(10), origin.translation) * target
+    got = robots.frame_placement(lwr, q, lwr.grasp_frame)
+    assert np.linalg.norm(got.translation - moved.translation) < robots.IK_POSITION_TOL_M
+    # A 10 deg turn of the hand about O (5 mm from the grasp frame) needs no
+    # joint to move by more than a few times 10 deg.
+    assert np.max(np.abs(q - q0)) < 3 * math.radians(10)
 
 
 # --- planner maps ---------------------------------------------------------------------
