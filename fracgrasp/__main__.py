@@ -8,6 +8,15 @@ Examples::
     fracgrasp batch data/crops.csv --out reports/ --scheduler tcp://10.0.0.5:8786
     fracgrasp sweep data/crops.csv --crop tomato --out reports/sweeps/tomato \\
         --grid friction_scale=0.8,1.0,1.2 --grid max_twist_deg=20,40,60
+
+A re-run skips every report whose fingerprint is unchanged: its parameters, the
+report template, any rig log it reads, requirements.lock and every .py file of
+the fracgrasp package.  Any edit to the package (even a comment) therefore
+re-runs all reports; --force re-runs them regardless.  Each report's folder holds
+its HTML (self-contained, opens offline), the executed notebook, summary.json and
+run.json; index.html and index.csv compare the crops.  Exit status: 0 when every
+report is ok, 1 when any report failed (the others are still written), 2 for a
+broken table or bad options.
 """
 
 from __future__ import annotations
@@ -25,7 +34,7 @@ def _add_run_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--scheduler", default=None, help="address of an existing Dask scheduler, e.g. tcp://host:8786")
     p.add_argument("--workers", type=int, default=2, help="parallel reports on this machine (default 2)")
     p.add_argument("--threads", action="store_true", help="Dask LocalCluster workers as threads instead of processes")
-    p.add_argument("--force", action="store_true", help="re-run every report, changed or not")
+    p.add_argument("--force", action="store_true", help="re-run every report, changed or not (unchanged = same parameters, template, rig logs, lock file and package sources)")
     p.add_argument("--retry-failed", action="store_true", help="re-run reports that failed last time")
     p.add_argument("--quiet", action="store_true", help="no progress lines")
     p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
@@ -36,10 +45,13 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="fracgrasp", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = parser.add_subparsers(dest="command", required=True)
     sub.add_parser("reproduce", help="run every numbered notebook with papermill; figures into figures/")
-    pb = sub.add_parser("batch", help="one report per crop of the table, in parallel, with an index")
+    raw = argparse.RawDescriptionHelpFormatter
+    pb = sub.add_parser("batch", help="one report per crop of the table, in parallel, with an index",
+                        description=__doc__, formatter_class=raw)
     _add_run_options(pb)
     pb.add_argument("--only", default=None, help="comma-separated crop names to run")
-    ps = sub.add_parser("sweep", help="one crop's report over a grid of parameters, with a summary plot")
+    ps = sub.add_parser("sweep", help="one crop's report over a grid of parameters, with a summary plot",
+                        description=__doc__, formatter_class=raw)
     _add_run_options(ps)
     ps.add_argument("--crop", required=True, help="crop_name of the row to sweep")
     ps.add_argument("--grid", action="append", required=True, metavar="NAME=V1,V2,...",

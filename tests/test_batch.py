@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 import math
+from html.parser import HTMLParser
 
 import nbformat
 import pytest
@@ -90,6 +91,47 @@ def test_papermill_injects_parameters_and_the_report_holds_them(local_run):
     assert "template-note" not in report and "Crop report template" not in report
 
 
+class _Resources(HTMLParser):
+    """Every URL a page would fetch on opening: script/img/iframe src, link href, CSS url()."""
+
+    def __init__(self):
+        super().__init__()
+        self.urls: list[str] = []
+        self.scripts = 0
+
+    def handle_starttag(self, tag, attrs):
+        attrs = dict(attrs)
+        if tag == "script":
+            self.scripts += 1
+        if tag in ("script", "img", "iframe", "embed", "source", "audio", "video") and attrs.get("src"):
+            self.urls.append(attrs["src"])
+        if tag == "link" and attrs.get("href"):
+            self.urls.append(attrs["href"])
+
+
+def _fetched_urls(page: str) -> list[str]:
+    import re
+
+    parser = _Resources()
+    parser.feed(page)
+    css = re.findall(r"url\(\s*['\"]?([^'\")]+)", page) + re.findall(r"@import\s+['\"]([^'\"]+)", page)
+    return [u for u in parser.urls + css if not u.startswith("data:")]
+
+
+def test_reports_open_offline_with_figures_inline(local_run):
+    out, _, _ = local_run
+    for name in ("thick_tomato", "bad"):
+        page = (out / name / f"{name}.html").read_text()
+        assert _fetched_urls(page) == [], name  # no CDN require.js / MathJax / mermaid, nothing external
+        assert "cdnjs" not in page and "unpkg" not in page
+    page = (out / "thick_tomato" / "thick_tomato.html").read_text()
+    # the four figures (failure envelope, friction, Q map, GWS) are PNG data URIs
+    assert page.count('src="data:image/png;base64,') == 4
+    # the parser does see external resources when a page has them
+    assert _fetched_urls('<script src="https://cdn.example/x.js"></script><link href="//f/s.css">') == [
+        "https://cdn.example/x.js", "//f/s.css"]
+
+
 def test_bad_parameters_stop_the_report_at_the_top_in_words(local_run):
     out, _, _ = local_run
     summary = json.loads((out / "bad" / "summary.json").read_text())
@@ -98,6 +140,8 @@ def test_bad_parameters_stop_the_report_at_the_top_in_words(local_run):
     message = "stem_radius_mm must be positive, got -1.0"
     assert message in report
     assert "Harvest report" not in report  # nothing after the failed validation ran
+    assert "The failure task" not in report  # the sections it never reached are left out
+    assert "papermill encountered an exception" not in report  # banner pointing at hidden code
 
 
 def test_rerun_with_nothing_changed_does_no_work(local_run, code):
