@@ -790,6 +790,9 @@ def write_index(results: Sequence[JobResult], out: str | Path, pending: Sequence
                 cls = "ok" if v == "ok" else "failed"
                 extra = " (unchanged)" if res.skipped else ""
                 cells.append(f'<td class="{cls}">{html.escape(str(v))}{extra}</td>')
+            elif c in ("warnings", "error") and v:
+                items = "".join(f"<li>{html.escape(w)}</li>" for w in str(v).split(" | "))
+                cells.append(f'<td class="long"><ul>{items}</ul></td>')
             else:
                 cells.append(f"<td>{html.escape(_fmt(v))}</td>")
         body.append("<tr>" + "".join(cells) + "</tr>")
@@ -803,6 +806,7 @@ body {{ font-family: sans-serif; margin: 2em; }}
 table {{ border-collapse: collapse; font-size: 90%; }}
 th, td {{ border: 1px solid #ccc; padding: 4px 8px; text-align: left; vertical-align: top; }}
 th {{ background: #eee; }}
+td.long {{ min-width: 24em; font-size: 90%; }} td.long ul {{ margin: 0; padding-left: 1.2em; }}
 td.ok {{ color: #060; }} td.failed {{ color: #b00; font-weight: bold; }} td.pending {{ color: #888; }}
 </style></head><body>
 <h1>Crop reports</h1>

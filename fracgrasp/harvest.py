@@ -215,7 +215,9 @@ class HarvestPlan:
         """The key numbers for the batch index (JSON-ready, SI with units in the names)."""
         t = self.task
         out: dict[str, object] = {
-            "failure_mode": t.failure.mode,
+            # the mode of the wrench the report goes on with: eq. (9)'s, or the relaxed task's
+            "failure_mode": (t.failure.mode if t.feasible
+                             else f"{t.task.mode} (relaxed)" if t.task.feasible else "infeasible"),
             "task_feasible": t.feasible,
             "relaxation": t.relaxation,
             "M_b_Nm": _num(t.task.M_b),

@@ -49,6 +49,7 @@ def test_infeasible_task_is_relaxed_to_exactly_the_required_limit():
     plan = harvest.plan_harvest(p, arm=False)
     assert any(s.startswith("infeasible task") for s in plan.warnings)
     assert plan.results()["task_feasible"] is False
+    assert plan.results()["failure_mode"] == f"{t.task.mode} (relaxed)"
 
 
 def test_squeeze_lp_agrees_with_the_ratio_scaling():
