@@ -113,17 +113,16 @@ def _fit_log(files, with_table: bool = False):
     """Load rig logs (:mod:`fracgrasp.riglogs`), reduce their steady slides and fit eq. (10).
 
     One point per slide segment (:func:`fracgrasp.riglogs.sliding_table`), as in
-    Fig. 8(a)-(c); the intervals are the fit's Student-t intervals.
+    Fig. 8(a)-(c); the intervals are the fit's Student-t intervals (relative weighting,
+    :func:`fracgrasp.identification.fit_friction_table`).
     """
-    from .identification import fit_friction
+    from .identification import fit_friction_table
     from .riglogs import load_rig_logs, sliding_table
 
+    # The same fit as notebook 02: relative weighting, since segment means
+    # scatter in proportion to the normal force.
     table = sliding_table(load_rig_logs(list(files)))
-    fit = fit_friction(
-        np.radians(table["direction_deg"].to_numpy()),
-        table["normal_N"].to_numpy(),
-        table["tangential_N"].to_numpy(),
-    )
+    fit = fit_friction_table(table)
     return (fit, table) if with_table else fit
 
 
