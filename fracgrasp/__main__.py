@@ -31,7 +31,9 @@ def _add_run_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--out", required=True, type=Path, help="output folder for reports and the index")
     p.add_argument("--backend", choices=("dask", "local", "serial"), default="dask",
                    help="dask (default: a LocalCluster, or --scheduler), local process pool, or serial")
-    p.add_argument("--scheduler", default=None, help="address of an existing Dask scheduler, e.g. tcp://host:8786")
+    p.add_argument("--scheduler", default=None,
+                   help="address of an existing Dask scheduler, e.g. tcp://host:8786; its workers need this "
+                        "package installed and must see --out and the template at the same paths")
     p.add_argument("--workers", type=int, default=2, help="parallel reports on this machine (default 2)")
     p.add_argument("--threads", action="store_true", help="Dask LocalCluster workers as threads instead of processes")
     p.add_argument("--force", action="store_true", help="re-run every report, changed or not (unchanged = same parameters, template, rig logs, lock file and package sources)")
@@ -78,7 +80,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.scheduler and args.backend != "dask":
         parser.error("--scheduler needs --backend dask")
     try:
-        overrides = {k: v[0] for k, v in batch.parse_grid(args.set).items()}
+        overrides = batch.parse_settings(args.set)
         if args.command == "batch":
             only = [s.strip() for s in args.only.split(",")] if args.only else None
             results = batch.run_batch(batch.crop_jobs(args.table, only, overrides), args.out, **options)

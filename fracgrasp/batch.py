@@ -53,6 +53,8 @@ __all__ = [
     "crop_jobs",
     "sweep_jobs",
     "parse_grid",
+    "parse_value",
+    "parse_settings",
     "code_fingerprint",
     "job_fingerprint",
     "execute_job",
@@ -127,34 +129,25 @@ def run_notebook(
         cwd=str(paths.NOTEBOOKS),
         progress_bar=progress,
         execution_timeout=timeout,
-        config=_kernel_config(),
+        extra_arguments=list(KERNEL_ARGUMENTS),
     )
     return output
 
 
-def _kernel_config():
-    """Kernel-manager settings for papermill's kernels: IPC sockets where the OS has them.
+KERNEL_ARGUMENTS: tuple[str, ...] = ("--IPKernelApp.log_level=ERROR",)
+"""Command-line options for papermill's kernels.
 
-    papermill always starts the kernel on the machine that runs the notebook (a
-    Dask worker included), so the kernel needs no TCP port; over TCP, ipykernel
-    warns on every start that the channel is unencrypted, which in a batch is
-    one identical warning per report.  Unix-domain sockets live in Jupyter's
-    runtime folder (user-only permissions) and bring no such warning.  Each
-    kernel gets its own absolute socket prefix: parallel kernels must not share
-    sockets, and the kernel's working directory differs from the caller's.
-    """
-    import uuid
-
-    from jupyter_core.paths import jupyter_runtime_dir
-    from traitlets.config import Config
-
-    config = Config()
-    if os.name == "posix":
-        runtime = Path(jupyter_runtime_dir())
-        runtime.mkdir(parents=True, exist_ok=True, mode=0o700)
-        config.KernelManager.transport = "ipc"
-        config.KernelManager.ip = str(runtime / f"fracgrasp-{uuid.uuid4().hex[:12]}")
-    return config
+ipykernel logs a warning on every start that its TCP channel is unencrypted
+(the kernel runs on the machine that runs the notebook, a Dask worker included,
+and listens on localhost), which in a batch is one identical warning per
+report.  Only the kernel application's own log is raised to ERROR: an error in
+a report cell still fails the run (papermill raises it, and the executed
+notebook and ``run.json`` hold it), and kernel errors are still printed.
+IPC sockets would avoid the warning too, but make a known shutdown race more
+frequent: jupyter_client interrupts every kernel before shutting it down, and a
+kernel still in its last handler logs "KeyboardInterrupt caught in kernel"
+(harmless, and now and then seen on a loaded machine over TCP as well).
+"""
 
 
 def reproduce(out_dir: Path | None = None) -> list[Path]:
@@ -296,8 +289,47 @@ def crop_jobs(
     for rec in records:
         params = {**_map_sizes(), **rec.parameters(), **dict(overrides or {})}
         params["estimated"] = [k for k in rec.estimates if k not in (overrides or {})]
+        # the report prints each input's source beside it; an override replaces the table's value
+        params["sources"] = {
+            **{k: "batch runner (fracgrasp.config.work_size)" for k in _map_sizes()},
+            **{k: v for k, v in rec.sources.items() if k not in (overrides or {})},
+            **{k: "override for this batch" for k in (overrides or {})},
+        }
         jobs.append(ReportJob(rec.name, params, origin=rec.origin))
     return jobs
+
+
+def parse_value(text: str) -> object:
+    """A value typed on the command line: an int, a float, or the text itself.
+
+    Examples
+    --------
+    >>> parse_value("40"), parse_value("0.8"), parse_value(" panda "), parse_value("0 0; 2 0; 0 1")
+    (40, 0.8, 'panda', '0 0; 2 0; 0 1')
+    """
+    text = text.strip()
+    try:
+        num = float(text)
+    except ValueError:
+        return text
+    return int(num) if num.is_integer() and "." not in text and "e" not in text.lower() else num
+
+
+def parse_settings(items: Sequence[str]) -> dict[str, object]:
+    """Parse ``["n_sides=8", "stem_points_mm=0,0; 2,0; 0,1"]`` into one value per name (commas kept).
+
+    Examples
+    --------
+    >>> parse_settings(["n_sides=8", "stem_points_mm=0,0; 2,0; 0,1"])
+    {'n_sides': 8, 'stem_points_mm': '0,0; 2,0; 0,1'}
+    """
+    out: dict[str, object] = {}
+    for item in items:
+        key, eq, value = item.partition("=")
+        if not eq or not key.strip():
+            raise ValueError(f"setting {item!r} must look like name=value")
+        out[key.strip()] = parse_value(value)
+    return out
 
 
 def parse_grid(items: Sequence[str]) -> dict[str, list[object]]:
@@ -313,14 +345,7 @@ def parse_grid(items: Sequence[str]) -> dict[str, list[object]]:
         if "=" not in item:
             raise ValueError(f"grid item {item!r} must look like name=v1,v2,...")
         key, _, values = item.partition("=")
-        vals: list[object] = []
-        for text in values.split(","):
-            text = text.strip()
-            try:
-                num = float(text)
-                vals.append(int(num) if num.is_integer() and "." not in text else num)
-            except ValueError:
-                vals.append(text)
+        vals = [parse_value(text) for text in values.split(",")]
         if not vals or vals == [""]:
             raise ValueError(f"grid item {item!r} has no values")
         grid[key.strip()] = vals
@@ -343,9 +368,12 @@ def sweep_jobs(base: ReportJob, grid: Mapping[str, Sequence[object]]) -> list[Re
     for combo in itertools.product(*(grid[k] for k in keys)):
         label = dict(zip(keys, combo, strict=True))
         name = base.name + "__" + "__".join(f"{k}={v}" for k, v in label.items())
-        jobs.append(
-            ReportJob(name, {**base.parameters, **label}, origin=f"{base.origin} sweep {label}", label=label)
-        )
+        params = {**base.parameters, **label}
+        if "estimated" in params:
+            params["estimated"] = [k for k in params["estimated"] if k not in label]
+        if "sources" in params:
+            params["sources"] = {**params["sources"], **{k: "sweep grid value" for k in label}}
+        jobs.append(ReportJob(name, params, origin=f"{base.origin} sweep {label}", label=label))
     names = [j.slug for j in jobs]
     if len(set(names)) != len(names):
         raise ValueError("sweep points collide after turning their names into folder names")

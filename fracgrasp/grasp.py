@@ -39,7 +39,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, replace
-from functools import lru_cache
 
 import numpy as np
 from scipy.linalg import null_space, orth
@@ -337,19 +336,6 @@ class Grasp:
         return replace(self, contacts=tuple(c.moved(rot, translation) for c in self.contacts), jacobian=jac)
 
 
-@lru_cache(maxsize=512)
-def _cached_pyramid(friction: AnisotropicFriction, n_sides: int, conservative: bool):
-    if friction.mxx == 0.0 and friction.myy == 0.0 and friction.mxy == 0.0:
-        gens = np.tile([0.0, 0.0, 1.0], (n_sides, 1))
-        kind = "frictionless"
-    else:
-        pyr = friction_pyramid(friction, n_sides, conservative=conservative)
-        gens = np.array(pyr.generators)
-        kind = pyr.kind
-    gens.setflags(write=False)
-    return gens, kind
-
-
 def contact_pyramid(friction, n_sides: int = 15, conservative: bool = True) -> tuple[np.ndarray, str]:
     """Eq. (11) generators of one contact and the construction used.
 
@@ -370,7 +356,14 @@ def contact_pyramid(friction, n_sides: int = 15, conservative: bool = True) -> t
     >>> kind, gens[:, 2].tolist()
     ('frictionless', [1.0, 1.0, 1.0, 1.0])
     """
-    return _cached_pyramid(as_friction(friction), int(n_sides), bool(conservative))
+    friction = as_friction(friction)
+    if friction.mxx == 0.0 and friction.myy == 0.0 and friction.mxy == 0.0:
+        gens = np.tile([0.0, 0.0, 1.0], (int(n_sides), 1))
+        gens.setflags(write=False)
+        return gens, "frictionless"
+    # friction_pyramid caches its (read-only) result, so grasps share the generators.
+    pyr = friction_pyramid(friction, n_sides, conservative=bool(conservative))
+    return pyr.generators, pyr.kind
 
 
 def grasp_matrix(grasp: Grasp) -> np.ndarray:

@@ -31,7 +31,7 @@ the arm would not matter.)
 Q maps are computed with :func:`fracgrasp.fast_max_wrench` (hulls shared by
 candidates that differ by a rotation about O), with one HiGHS LP per
 candidate and task (``method='lp'``), or with cvxpy (``method='cvxpy'``);
-grasps with actuator limits always use the LPs.
+grasps with actuator limits or a total-force budget always use the LPs.
 """
 
 from __future__ import annotations
@@ -42,7 +42,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .friction import AnisotropicFriction, as_friction
+from .friction import as_friction
 from .grasp import Contact, Grasp
 from .materials import _positive
 from .quality import fast_max_wrench, force_program, max_wrench, max_wrench_cvxpy
@@ -473,7 +473,7 @@ def quality_map(sites, friction, tasks: dict, max_normal_force: float, azimuths_
     ((2, 2, 1), 'bend')
     """
     sites = tuple(sites)
-    friction = as_friction(friction) if not isinstance(friction, AnisotropicFriction) else friction
+    friction = as_friction(friction)
     az = np.atleast_1d(np.zeros(1) if azimuths_rad is None else np.asarray(azimuths_rad, dtype=float))
     rolls = np.atleast_1d(np.zeros(1) if rolls_rad is None else np.asarray(rolls_rad, dtype=float))
     names = tuple(tasks)
@@ -490,9 +490,12 @@ def quality_map(sites, friction, tasks: dict, max_normal_force: float, azimuths_
     shape = (len(sites), len(az), len(rolls))
     s = np.full(shape + (len(names),), np.nan)
     closure = np.zeros((len(sites), len(rolls)), dtype=bool)
-    use_fast = method == "fast" and grasp_kwargs.get("actuator_limits") is None
+    # Actuator limits and a total-force budget break the vertex description of the fast path
+    # (fast_max_wrench refuses both), so such grasps use the LPs.
+    use_fast = method == "fast" and all(grasp_kwargs.get(k) is None
+                                        for k in ("actuator_limits", "max_total_normal_force"))
     if method == "fast" and not use_fast:
-        method = "lp"  # actuator limits break the vertex description of the fast path
+        method = "lp"
     count = 0
     pyramid = ""
     closed_cache: dict = {}  # closure is invariant under rigid motion: one test per canonical grasp

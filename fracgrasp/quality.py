@@ -43,6 +43,7 @@ from .wrench_space import (
     components_rows,
     contact_point_sets,
     force_closure,
+    grasp_wrench_space,
     minkowski_vertices,
     wrench_scaling,
 )
@@ -679,11 +680,10 @@ def fast_max_wrench(grasp: Grasp, rotations, translations, directions, component
     if np.any(norms == 0):
         raise ValueError("a direction has no component in the prescribed rows")
     D = D / norms[..., None]
-    sets = contact_point_sets(grasp, "Linf")  # per contact, wrenches at the grasp's origin
     out = np.zeros(D.shape[:2])
     Rt = np.transpose(R, (0, 2, 1))
     if components == "all":
-        poly = Polytope.from_points(minkowski_vertices([p * metric6 for p in sets], prune_last=False))
+        poly = grasp_wrench_space(grasp, "Linf", torque_scale).polytope
         f_c = np.einsum("nij,ntj->nti", Rt, D[..., :3])
         m_rel = D[..., 3:] - np.cross(t[:, None, :], D[..., :3])
         m_c = np.einsum("nij,ntj->nti", Rt, m_rel)
@@ -691,6 +691,7 @@ def fast_max_wrench(grasp: Grasp, rotations, translations, directions, component
         out = poly.reach(dc.reshape(-1, 6)).reshape(out.shape)
         return out
     metric = metric6[rows]
+    sets = contact_point_sets(grasp, "Linf")  # per contact, wrenches at the grasp's origin
     tc = np.einsum("nij,nj->ni", Rt, t)
     keys = np.round(tc, 12)
     uniq, inverse = np.unique(keys, axis=0, return_inverse=True)

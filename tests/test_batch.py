@@ -88,6 +88,9 @@ def test_papermill_injects_parameters_and_the_report_holds_them(local_run):
     report = (out / "thick_tomato" / "thick_tomato.html").read_text()
     assert "Harvest report: thick_tomato" in report
     assert "validate_parameters(" not in report  # code cells are hidden
+    # every input is listed with its source from the table's _src column
+    assert "<td>youngs_modulus_MPa</td>" in report and "<td>test value</td>" in report
+    assert "paper Table 1" in (out / "tomato" / "tomato.html").read_text()
     assert "template-note" not in report and "Crop report template" not in report
 
 
@@ -233,6 +236,12 @@ def test_sweep_jobs_cover_the_grid_with_labels():
     assert all(j.label == {"friction_scale": j.parameters["friction_scale"], "max_twist_deg": j.parameters["max_twist_deg"]} for j in jobs)
     with pytest.raises(ValueError, match="unknown parameter"):
         batch.sweep_jobs(base, {"friction": [1]})
+    # a swept value is no longer the table's: its source and estimate mark follow the grid
+    sourced = batch.ReportJob("t", {"max_twist_deg": 40.0, "estimated": ["max_twist_deg", "bruise_limit_N"],
+                                    "sources": {"max_twist_deg": "estimate: x", "bruise_limit_N": "estimate: y"}})
+    (job,) = batch.sweep_jobs(sourced, {"max_twist_deg": [60]})
+    assert job.parameters["estimated"] == ["bruise_limit_N"]
+    assert job.parameters["sources"] == {"max_twist_deg": "sweep grid value", "bruise_limit_N": "estimate: y"}
 
 
 def _result(name, q, strategy, label, status="ok"):
@@ -276,3 +285,20 @@ def test_sweep_runs_the_grid_and_plots_the_recommendation(table, code, tmp_path)
     assert set(by_theta[40]) == {"bend"} and set(by_theta[60]) == {"bend", "twist"}
     assert (tmp_path / "sweep.png").read_bytes()[:4] == b"\x89PNG"
     assert 'src="sweep.png"' in (tmp_path / "index.html").read_text()
+
+
+def test_run_notebook_is_quiet_but_still_fails_on_errors(tmp_path, capfd):
+    # One kernel, no TCP-encryption warning on the terminal; a failing cell still raises.
+    from papermill.exceptions import PapermillExecutionError
+
+    nb = nbformat.v4.new_notebook()
+    nb.metadata["kernelspec"] = {"name": "python3", "display_name": "Python 3", "language": "python"}
+    params = nbformat.v4.new_code_cell("x = 1")
+    params.metadata["tags"] = ["parameters"]
+    nb.cells = [params, nbformat.v4.new_code_cell("assert x == 1, f'x is {x}'")]
+    src = tmp_path / "tiny.ipynb"
+    nbformat.write(nb, src)
+    with pytest.raises(PapermillExecutionError, match="x is 2"):
+        batch.run_notebook(src, tmp_path / "out.ipynb", {"x": 2})
+    captured = capfd.readouterr()
+    assert "without encryption" not in captured.err + captured.out

@@ -109,6 +109,14 @@ def test_actuator_limits_fall_back_to_lps():
     assert qm.ratios[0, 0, 0, 0] == pytest.approx(2 * 0.3 * 2.0 * 0.003, rel=1e-7)
 
 
+def test_total_force_budget_falls_back_to_lps():
+    """Twisting a round beam under a 15 N budget (below 2 x 10 N per finger): mu r F_total."""
+    site = fg.Beam("circle", 0.003, 0.05).sites(1, 0.005)
+    qm = fg.quality_map(site, 0.3, {"twist": TWIST}, 10.0, max_total_normal_force=15.0, n_sides=16)
+    assert qm.method == "lp"
+    assert qm.ratios[0, 0, 0, 0] == pytest.approx(0.3 * 0.003 * 15.0, rel=1e-7)
+
+
 @pytest.mark.parametrize("task", ["bend", "twist"])
 def test_normal_force_needed_is_the_least_largest_squeeze(task):
     """f_max / ratio (homogeneity of the force polytope) equals the least-max-normal-force LP of
