@@ -5,7 +5,7 @@ Examples::
     fracgrasp reproduce
     fracgrasp batch data/crops.csv --out reports/
     fracgrasp batch data/crops.csv --out reports/ --only tomato,apple --backend local
-    fracgrasp batch data/crops.csv --out reports/ --scheduler tcp://10.0.0.5:8786
+    fracgrasp batch data/crops.csv --out reports/ --scheduler tcp://scheduler-host:8786
     fracgrasp sweep data/crops.csv --crop tomato --out reports/sweeps/tomato \\
         --grid friction_scale=0.8,1.0,1.2 --grid max_twist_deg=20,40,60
 

@@ -87,11 +87,6 @@ def distinct_directions(directions_rad, tol_rad: float = DIRECTION_TOL_RAD) -> n
     return np.array([np.mod(np.mean(g), np.pi) for g in groups])
 
 
-def _group_index(directions_rad: np.ndarray, centres: np.ndarray) -> np.ndarray:
-    d = np.mod(directions_rad[:, None] - centres[None, :] + 0.5 * np.pi, np.pi) - 0.5 * np.pi
-    return np.argmin(np.abs(d), axis=1)
-
-
 def _design(directions_rad: np.ndarray, normal_forces: np.ndarray) -> np.ndarray:
     c, s = np.cos(directions_rad), np.sin(directions_rad)
     return normal_forces[:, None] * np.column_stack([c * c, 2.0 * c * s, s * s])
