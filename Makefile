@@ -6,8 +6,8 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 NOTEBOOKS := $(sort $(wildcard notebooks/[0-9][0-9]_*.ipynb))
-# Batch runs never open windows.
-export MPLBACKEND := Agg
+# No MPLBACKEND here: without a display matplotlib picks Agg by itself, and
+# an exported Agg would stop papermill kernels from drawing figures inline.
 
 .PHONY: venv browser test unit notebooks reproduce lab lint bench clean
 

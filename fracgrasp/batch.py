@@ -134,8 +134,12 @@ def run_notebook(
     return output
 
 
-KERNEL_ARGUMENTS: tuple[str, ...] = ("--IPKernelApp.log_level=ERROR",)
+KERNEL_ARGUMENTS: tuple[str, ...] = ("--IPKernelApp.log_level=ERROR", "--matplotlib=inline")
 """Command-line options for papermill's kernels.
+
+``--matplotlib=inline`` draws figures into the executed notebook (and so into
+the HTML report) even when the caller's environment sets ``MPLBACKEND=Agg``,
+which a kernel would otherwise inherit and draw nothing with.
 
 ipykernel logs a warning on every start that its TCP channel is unencrypted
 (the kernel runs on the machine that runs the notebook, a Dask worker included,

@@ -58,7 +58,15 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from .riglogs import FT_FORCE_COLUMNS, FT_TORQUE_COLUMNS, RigLogError, read_log_header
+from .materials import _positive
+from .riglogs import (
+    FT_FORCE_COLUMNS,
+    FT_TORQUE_COLUMNS,
+    RigLogError,
+    _check_time_increases,
+    _write_log_file,
+    read_log_header,
+)
 
 __all__ = [
     "STEEL_HARDENING_RATIO",
@@ -143,13 +151,6 @@ PHASES = ("load", "unload", "hold")
 # ---------------------------------------------------------------------------
 # Reaction models
 # ---------------------------------------------------------------------------
-
-
-def _positive(name: str, value: float) -> float:
-    v = float(value)
-    if not (math.isfinite(v) and v > 0):
-        raise ValueError(f"{name} must be positive and finite, got {value!r}")
-    return v
 
 
 @dataclass(frozen=True)
@@ -967,12 +968,7 @@ def write_failure_log(path, trace: ExperimentTrace, float_format: str = "%.7g") 
     meta = {"format": FAILURE_LOG_FORMAT, **trace.metadata}
     if "simulated" not in meta:
         raise ValueError("metadata must say whether the log is simulated")
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with open(path, "w", encoding="utf-8", newline="") as fh:
-        for key, value in meta.items():
-            fh.write(f"# {key}: {value}\n")
-        trace.data.to_csv(fh, index=False, float_format=float_format, lineterminator="\n")
-    return path
+    return _write_log_file(path, meta, trace.data, float_format)
 
 
 @dataclass(frozen=True, eq=False)
@@ -1098,12 +1094,7 @@ def load_failure_log(path) -> FailureLog:
         i = int(np.flatnonzero(bad)[0])
         raise RigLogError(path, f"unknown phase {raw['phase'].iloc[i]!r}; expected one of {PHASES}", column="phase",
                           row=i + 1, line=header_line + i + 1)
-    t = data["time_s"].to_numpy()
-    dtt = np.diff(t)
-    if np.any(dtt <= 0):
-        i = int(np.flatnonzero(dtt <= 0)[0]) + 1
-        raise RigLogError(path, f"time must increase strictly, got {t[i - 1]!r} then {t[i]!r}", column="time_s",
-                          row=i + 1, line=header_line + i + 1)
+    _check_time_increases(path, data["time_s"].to_numpy(), header_line)
     for i_c in range(1, n_c + 1):
         col = f"contact{i_c}_fn_N"
         v = data[col].to_numpy()

@@ -225,10 +225,14 @@ def failure_index(material: Material, sigma, tau, criterion: str | None = None):
     return float(g) if np.ndim(g) == 0 else g
 
 
-def _moment_index(material, section, criterion):
-    """g(M_b, M_t) on the virtual cylinder, vectorised."""
-    kb = bending_stress(1.0, section)
-    ks = shear_stress(1.0, section)
+def _moment_index(material, section, criterion, real: bool = False):
+    """g(M_b, M_t), vectorised: on the virtual cylinder, or at the real section's critical point."""
+    if real:
+        kb = section.critical_point_stresses(1.0, 0.0)[0]
+        ks = section.critical_point_stresses(0.0, 1.0)[1]
+    else:
+        kb = bending_stress(1.0, section)
+        ks = shear_stress(1.0, section)
 
     def g(M_b, M_t):
         return failure_index(material, kb * np.asarray(M_b), ks * np.asarray(M_t), criterion)
@@ -263,17 +267,9 @@ def failure_boundary(material: Material, section, psi, criterion: str | None = N
     [4.6653, 5.387]
     """
     criterion = _check_criterion(material, criterion)
-    if real:
-        if not hasattr(section, "critical_point_stresses"):
-            raise ValueError(f"real=True needs a section with critical_point_stresses, got {section!r}")
-        kb = section.critical_point_stresses(1.0, 0.0)[0]
-        ks = section.critical_point_stresses(0.0, 1.0)[1]
-
-        def g(M_b, M_t):
-            return failure_index(material, kb * np.asarray(M_b), ks * np.asarray(M_t), criterion)
-
-    else:
-        g = _moment_index(material, section, criterion)
+    if real and not hasattr(section, "critical_point_stresses"):
+        raise ValueError(f"real=True needs a section with critical_point_stresses, got {section!r}")
+    g = _moment_index(material, section, criterion, real)
     psi = np.asarray(psi, dtype=float)
     c, s = _cos(psi), _sin(psi)
     r = 1.0 / g(c, s)

@@ -43,7 +43,7 @@ def _positive(field: str, value, *, optional: bool = False, what: str = "number"
     """``value`` as a positive finite float, or a ValueError naming ``field`` and ``value``.
 
     The one validator of positive quantities for the failure-task modules
-    (materials, sections, failure, planner); ``what`` names the kind of value in
+    (materials, sections, failure, planner, experiment); ``what`` names the kind of value in
     the message (e.g. ``"length (m)"``).
     """
     if value is None:

@@ -68,6 +68,8 @@ _CVXPY_OPTIONS = {"CLARABEL": {"tol_gap_abs": 1e-11, "tol_gap_rel": 1e-11, "tol_
 """Tight interior-point tolerances so the cvxpy cross-checks agree with HiGHS to 1e-6 relative."""
 _ZERO_TOL = 1e-9
 """Relative size below which a maximal wrench counts as zero."""
+_LIMIT_TOL = 1e-7
+"""Relative slack (of ``max(|b|, 1)``) within which a limit row binds; beyond ``-_LIMIT_TOL`` it is exceeded."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -153,12 +155,16 @@ def _forces(grasp: Grasp, prog: ForceProgram, alpha: np.ndarray):
     return local, world
 
 
+def _relative_slack(prog: ForceProgram, alpha: np.ndarray) -> np.ndarray:
+    """Per limit row: ``(b - A alpha) / max(|b|, 1)``, negative where the forces exceed the limit."""
+    return (prog.b_ub - prog.A_ub @ alpha) / np.maximum(np.abs(prog.b_ub), 1.0)
+
+
 def _active(prog: ForceProgram, alpha: np.ndarray) -> tuple:
     if prog.A_ub.shape[0] == 0:
         return ()
-    slack = prog.b_ub - prog.A_ub @ alpha
-    return tuple(name for name, s, b in zip(prog.limit_names, slack, prog.b_ub, strict=True)
-                 if s <= 1e-7 * max(abs(b), 1.0))
+    slack = _relative_slack(prog, alpha)
+    return tuple(name for name, s in zip(prog.limit_names, slack, strict=True) if s <= _LIMIT_TOL)
 
 
 def _direction(direction, rows, torque_scale):
@@ -399,9 +405,8 @@ def contact_forces(grasp: Grasp, wrench, objective: str = "total", components: s
         return result("ok", alpha)
     res2, alpha2 = _least_squeeze(prog, target, rows, objective, False)
     if alpha2 is not None:
-        slack = prog.b_ub - prog.A_ub @ alpha2
-        exceeded = tuple(n for n, s, b in zip(prog.limit_names, slack, prog.b_ub, strict=True)
-                         if s < -1e-7 * max(abs(b), 1.0))
+        slack = _relative_slack(prog, alpha2)
+        exceeded = tuple(n for n, s in zip(prog.limit_names, slack, strict=True) if s < -_LIMIT_TOL)
         return result("limit", alpha2, exceeded,
                       "the wrench can be held only beyond the limits: " + ", ".join(exceeded))
     return ContactForces("slip", None, None, None, math.nan, math.nan, None, np.zeros(6), objective, (),

@@ -317,11 +317,7 @@ def load_rig_log(path) -> RigLog:
             raise RigLogError(path, f"NaN or missing value {raw[col].iloc[i]!r}", column=col, **where(i))
         data[col] = values.astype(float)
 
-    t = data["time_s"].to_numpy()
-    dt = np.diff(t)
-    if np.any(dt <= 0):
-        i = int(np.flatnonzero(dt <= 0)[0]) + 1
-        raise RigLogError(path, f"time must increase strictly, got {float(t[i - 1])!r} then {float(t[i])!r}", column="time_s", **where(i))
+    _check_time_increases(path, data["time_s"].to_numpy(), header_line)
     sliding = (data["phase"] == "slide").to_numpy()
     for col in NORMAL_COLUMNS:
         v = data[col].to_numpy()
@@ -366,12 +362,30 @@ def write_rig_log(path, data: pd.DataFrame, metadata: dict, float_format: str = 
         raise ValueError("metadata must say whether the log is simulated ('simulated': 'yes'/'no')")
     meta = {"format": RIG_LOG_FORMAT, **metadata}
     cols = list(RIG_LOG_COLUMNS) + [c for c in data.columns if c not in RIG_LOG_COLUMNS]
+    return _write_log_file(path, meta, data[cols], float_format)
+
+
+def _write_log_file(path, metadata: dict, data: pd.DataFrame, float_format: str) -> Path:
+    """``# key: value`` header lines, then ``data`` as CSV: the layout :func:`read_log_header` reads.
+
+    Shared by the rig logs and the failure-experiment logs (:func:`fracgrasp.experiment.write_failure_log`).
+    """
+    path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     with open(path, "w", encoding="utf-8", newline="") as fh:
-        for key, value in meta.items():
+        for key, value in metadata.items():
             fh.write(f"# {key}: {value}\n")
-        data[cols].to_csv(fh, index=False, float_format=float_format, lineterminator="\n")
+        data.to_csv(fh, index=False, float_format=float_format, lineterminator="\n")
     return path
+
+
+def _check_time_increases(path, t: np.ndarray, header_line: int) -> None:
+    """Raise :class:`RigLogError` at the first sample whose ``time_s`` (s) does not increase strictly."""
+    bad = np.diff(t) <= 0
+    if np.any(bad):
+        i = int(np.flatnonzero(bad)[0]) + 1
+        raise RigLogError(path, f"time must increase strictly, got {float(t[i - 1])!r} then {float(t[i])!r}",
+                          column="time_s", row=i + 1, line=header_line + i + 1)
 
 
 # -- extraction ------------------------------------------------------------------------------

@@ -241,9 +241,12 @@ def test_homogeneity(task, k, s_geo):
     w_s = failure_wrench(m, CircularSection(s.c * s_geo), length * s_geo, criterion=criterion, **limits)
     assert w_k.feasible == w.feasible == w_s.feasible
     if w.feasible:
-        assert (w_k.M_b, w_k.M_t) == pytest.approx((k * w.M_b, k * w.M_t), rel=1e-7, abs=1e-9 * k * w.norm)
+        # abs: where the bending limit meets the boundary next to its M_b intercept, M_t grows like
+        # sqrt(A - M_b) (von Mises: M_t = sqrt(4/3 (A^2 - M_b^2))), so rounding of ~1e-15 in M_b
+        # shows as ~1e-7 of the norm in M_t; 1e-6 leaves room for that and nothing more.
+        assert (w_k.M_b, w_k.M_t) == pytest.approx((k * w.M_b, k * w.M_t), rel=1e-7, abs=1e-6 * k * w.norm)
         f = s_geo**3
-        assert (w_s.M_b, w_s.M_t) == pytest.approx((f * w.M_b, f * w.M_t), rel=1e-7, abs=1e-9 * f * w.norm)
+        assert (w_s.M_b, w_s.M_t) == pytest.approx((f * w.M_b, f * w.M_t), rel=1e-7, abs=1e-6 * f * w.norm)
 
 
 def _norm(w):
