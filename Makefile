@@ -43,7 +43,7 @@ reproduce: $(STAMP)
 	$(PY) -m fracgrasp reproduce
 	$(PY) -m fracgrasp batch data/crops.csv --out reports/
 
-## make bench: the Q-map fast path against one HiGHS LP and one cvxpy solve per candidate.
+## make bench: the Q-map fast path against one HiGHS LP and one cvxpy solve per candidate and direction.
 bench: $(STAMP)
 	OMP_NUM_THREADS=1 $(PY) benchmarks/bench_qmap.py
 

@@ -64,6 +64,7 @@ from .riglogs import (
     FT_TORQUE_COLUMNS,
     RigLogError,
     _check_time_increases,
+    _numeric_column,
     _write_log_file,
     read_log_header,
 )
@@ -1080,15 +1081,8 @@ def load_failure_log(path) -> FailureLog:
         if col in text_cols:
             data[col] = raw[col].str.strip().str.lower()
             continue
-        values = pd.to_numeric(raw[col].str.strip(), errors="coerce")
-        bad = ~np.isfinite(values.to_numpy(dtype=float))
-        if col.startswith(("ft_", "tau_")):
-            bad &= ~raw[col].str.strip().str.lower().isin(["", "nan"]).to_numpy()  # optional arm columns may be empty
-        if bad.any():
-            i = int(np.flatnonzero(bad)[0])
-            raise RigLogError(path, f"non-numeric, infinite or missing value {raw[col].iloc[i]!r}", column=col,
-                              row=i + 1, line=header_line + i + 1)
-        data[col] = values.astype(float)
+        # The arm columns are optional: a log without a robot leaves them empty.
+        data[col] = _numeric_column(path, raw[col], header_line, allow_missing=col.startswith(("ft_", "tau_")))
     bad = ~data["phase"].isin(PHASES).to_numpy()
     if bad.any():
         i = int(np.flatnonzero(bad)[0])

@@ -225,10 +225,12 @@ class Fruit:
 
     @property
     def polar(self) -> float:
+        """Polar (vertical) semi-axis of the body, m (``body_radius`` for a sphere)."""
         return self.body_radius if self.body_polar is None else self.body_polar
 
     @property
     def body_center(self) -> np.ndarray:
+        """Centre of the body in O's coordinates, m: ``stem_length + polar`` below O."""
         return np.array([0.0, 0.0, -(self.stem_length + self.polar)])
 
     def stem_sites(self, n: int) -> list[GraspSite]:
@@ -255,6 +257,7 @@ class Fruit:
         return out
 
     def sites(self, n_stem: int, n_body: int, max_elevation_rad: float = MAX_BODY_ELEVATION) -> list[GraspSite]:
+        """:meth:`stem_sites` followed by :meth:`body_sites` (elevations in rad)."""
         return self.stem_sites(n_stem) + self.body_sites(n_body, max_elevation_rad)
 
 
@@ -348,6 +351,7 @@ class QualityMap:
 
     @property
     def n_candidates(self) -> int:
+        """Number of candidate grasps (sites x azimuths x rolls)."""
         return int(self.Q.size)
 
     def contact_points(self) -> np.ndarray:

@@ -508,6 +508,13 @@ def grasp_quality(grasp: Grasp, task_wrenches, components: str = "all", torque_s
 
 
 # -- independent cross-checks ----------------------------------------------------------------------
+def _cvxpy_value(s, bounded: bool) -> float:
+    """The solved ``s``; without force limits ``s`` is capped at 1 (as in :func:`max_wrench`), so a
+    value at the cap (above 1/2) means unbounded (``inf``) and one near 0 means nothing along ``d``."""
+    value = float(s.value) if s.value is not None else 0.0
+    return value if bounded or value < 0.5 else math.inf
+
+
 def max_wrench_cvxpy(grasp: Grasp, direction, components: str = "all", torque_scale: float = 1.0,
                      solver: str = "CLARABEL") -> float:
     """The eq. (15) LP of :func:`force_program`, solved by cvxpy instead of HiGHS (benchmark baseline)."""
@@ -525,8 +532,7 @@ def max_wrench_cvxpy(grasp: Grasp, direction, components: str = "all", torque_sc
         cons.append(s <= 1.0)
     problem = cp.Problem(cp.Maximize(s), cons)
     problem.solve(solver=solver, **_CVXPY_OPTIONS.get(solver, {}))
-    value = float(s.value) if s.value is not None else 0.0
-    return value if prog.bounded or value < 0.5 else math.inf
+    return _cvxpy_value(s, prog.bounded)
 
 
 def socp_max_wrench(grasp: Grasp, direction, components: str = "all", torque_scale: float = 1.0,
@@ -575,8 +581,7 @@ def socp_max_wrench(grasp: Grasp, direction, components: str = "all", torque_sca
     if not bounded:
         cons.append(s <= 1.0)
     cp.Problem(cp.Maximize(s), cons).solve(solver=solver, **_CVXPY_OPTIONS.get(solver, {}))
-    value = float(s.value) if s.value is not None else 0.0
-    return value if bounded or value < 0.5 else math.inf
+    return _cvxpy_value(s, bounded)
 
 
 def pyramid_errors(grasp: Grasp, directions, n_sides, reference="socp", components: str = "all") -> np.ndarray:
@@ -658,9 +663,11 @@ def fast_max_wrench(grasp: Grasp, rotations, translations, directions, component
     grasp : Grasp
         The canonical grasp (needs ``max_normal_force``).
     rotations : array_like (N, 3, 3)
+        ``R`` of each placement (rotation matrices).
     translations : array_like (N, 3)
+        ``t`` of each placement, m.
     directions : array_like (n_t, 6) or (N, n_t, 6)
-        Task directions at O.
+        Task directions ``[f; m]`` at O (only their directions matter).
     components, torque_scale
         As in :func:`max_wrench`.
 

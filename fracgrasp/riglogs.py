@@ -304,18 +304,7 @@ def load_rig_log(path) -> RigLog:
         if col not in RIG_LOG_COLUMNS:
             data[col] = raw[col]  # extra columns are kept as text
             continue
-        text = raw[col].str.strip()
-        values = pd.to_numeric(text, errors="coerce")
-        missing = text.eq("") | text.str.lower().isin(["nan", "na", "null", "none"])
-        nonnum = values.isna() & ~missing
-        if nonnum.any():
-            i = int(np.flatnonzero(nonnum.to_numpy())[0])
-            raise RigLogError(path, f"non-numeric value {raw[col].iloc[i]!r}", column=col, **where(i))
-        nan = values.isna() | ~np.isfinite(values.to_numpy(dtype=float))
-        if nan.any():
-            i = int(np.flatnonzero(np.asarray(nan))[0])
-            raise RigLogError(path, f"NaN or missing value {raw[col].iloc[i]!r}", column=col, **where(i))
-        data[col] = values.astype(float)
+        data[col] = _numeric_column(path, raw[col], header_line)
 
     _check_time_increases(path, data["time_s"].to_numpy(), header_line)
     sliding = (data["phase"] == "slide").to_numpy()
@@ -377,6 +366,31 @@ def _write_log_file(path, metadata: dict, data: pd.DataFrame, float_format: str)
             fh.write(f"# {key}: {value}\n")
         data.to_csv(fh, index=False, float_format=float_format, lineterminator="\n")
     return path
+
+
+_MISSING_TEXT = ("", "nan", "na", "null", "none")
+"""Cell texts (lower-cased, stripped) read as a missing value."""
+
+
+def _numeric_column(path, raw: pd.Series, header_line: int, allow_missing: bool = False) -> pd.Series:
+    """One text column of a log as finite floats, or a :class:`RigLogError` at its first bad cell.
+
+    A cell that is not a number is reported as non-numeric; an empty, NaN or infinite one as
+    missing, unless ``allow_missing`` (optional columns), which keeps empty and NaN cells as NaN.
+    """
+    text = raw.str.strip()
+    values = pd.to_numeric(text, errors="coerce")
+    missing = text.str.lower().isin(_MISSING_TEXT).to_numpy()
+    nonnum = values.isna().to_numpy() & ~missing
+    bad = ~np.isfinite(values.to_numpy(dtype=float)) & ~nonnum
+    if allow_missing:
+        bad &= ~missing
+    for mask, what in ((nonnum, "non-numeric value"), (bad, "NaN or missing value")):
+        if mask.any():
+            i = int(np.flatnonzero(mask)[0])
+            raise RigLogError(path, f"{what} {raw.iloc[i]!r}", column=str(raw.name), row=i + 1,
+                              line=header_line + i + 1)
+    return values.astype(float)
 
 
 def _check_time_increases(path, t: np.ndarray, header_line: int) -> None:

@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 import pytest
-from grasp_factories import table2
+from grasp_factories import crs_world_jacobian, table2
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -102,7 +102,7 @@ def test_bruise_limit_in_the_recommendation():
 
 
 def test_actuator_limits_fall_back_to_lps():
-    J = np.array(fg.paper.CRS_JACOBIAN).T
+    J = crs_world_jacobian()
     site = fg.Beam("circle", 0.003, 0.05).sites(1, 0.005)
     qm = fg.quality_map(site, 0.3, {"twist": TWIST}, 10.0, jacobian=J, actuator_limits=[2.0, 2.0], n_sides=16)
     assert qm.method == "lp"

@@ -4,7 +4,14 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from grasp_factories import cylinder_grasp, steel_grasp, table2, tomato_grasp, wood_grasp
+from grasp_factories import (
+    crs_world_jacobian,
+    cylinder_grasp,
+    steel_grasp,
+    table2,
+    tomato_grasp,
+    wood_grasp,
+)
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
@@ -147,7 +154,7 @@ def test_unbounded_program_is_reported():
 
 def test_actuator_limits_bind():
     """Fully actuated CRS fingers (J of §V.A, T = I): the squeeze is capped by |t| <= 3."""
-    J = np.array(fg.paper.CRS_JACOBIAN).T
+    J = crs_world_jacobian()
     g = cylinder_grasp(0.01, 0.4, 10.0, n_sides=16, jacobian=J, actuator_limits=[3.0, 3.0])
     r = fg.max_wrench(g, TWIST)
     assert r.value == pytest.approx(2 * 0.4 * 3.0 * 0.01, rel=1e-7)
@@ -234,7 +241,7 @@ def test_pyramid_errors_against_exact_and_dense_references():
 @given(scale=st.floats(0.1, 20.0), seed=st.integers(0, 1000))
 def test_scaling_every_limit_together_scales_w_star(scale, seed):
     """Normal, total and actuator limits all scaled by k: the feasible forces scale by k, so does w*."""
-    J = np.array(fg.paper.CRS_JACOBIAN).T
+    J = crs_world_jacobian()
     rng = np.random.default_rng(seed)
     g = steel_grasp(f=6.0, jacobian=J, actuator_limits=[[-2.0, 3.0], [-4.0, 1.5]], max_total_normal_force=9.0)
     gk = g.with_limits(max_normal_force=6.0 * scale, max_total_normal_force=9.0 * scale,
