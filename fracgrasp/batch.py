@@ -74,9 +74,7 @@ REPORT_TEMPLATE: Path = paths.NOTEBOOKS / "07_crop_report.ipynb"
 CELL_TIMEOUT_S: float = 900.0
 """Longest a report cell may run in a batch (s); a report that hangs is marked failed."""
 
-INDEX_COLUMNS = (
-    "crop",
-    "status",
+_RESULT_COLUMNS = (
     "strategy",
     "failure_mode",
     "M_b_Nm",
@@ -87,10 +85,10 @@ INDEX_COLUMNS = (
     "bruise_limit_N",
     "squeeze_ok",
     "arm_feasible",
-    "warnings",
-    "error",
-    "report",
 )
+"""Index columns copied from a report's ``results`` (:meth:`fracgrasp.harvest.HarvestPlan.results`)."""
+
+INDEX_COLUMNS = ("crop", "status", *_RESULT_COLUMNS, "warnings", "error", "report")
 """Columns of ``index.csv`` (sweeps add their grid parameters after ``crop``)."""
 
 # Parameters that only say where things go; they do not change a report's content.
@@ -232,27 +230,17 @@ class JobResult:
 
     def row(self) -> dict[str, object]:
         """This job's row of the index (without timing, so that backends compare equal)."""
-        res = dict(self.summary.get("results") or {})
+        res = {k: _round(v) for k, v in (self.summary.get("results") or {}).items()}
         warnings = self.summary.get("warnings") or []
-        res = {k: _round(v) for k, v in res.items()}
-        row: dict[str, object] = {"crop": self.name, **dict(self.label)}
-        row.update(
-            status=self.status,
-            strategy=res.get("strategy"),
-            failure_mode=res.get("failure_mode"),
-            M_b_Nm=res.get("M_b_Nm"),
-            M_t_Nm=res.get("M_t_Nm"),
-            task_feasible=res.get("task_feasible"),
-            Q=res.get("Q"),
-            squeeze_N=res.get("squeeze_N"),
-            bruise_limit_N=res.get("bruise_limit_N"),
-            squeeze_ok=res.get("squeeze_ok"),
-            arm_feasible=res.get("arm_feasible"),
-            warnings=" | ".join(str(w) for w in warnings),
-            error=self.error or "",
-            report=self.report or "",
-        )
-        return row
+        return {
+            "crop": self.name,
+            **dict(self.label),
+            "status": self.status,
+            **{c: res.get(c) for c in _RESULT_COLUMNS},
+            "warnings": " | ".join(str(w) for w in warnings),
+            "error": self.error or "",
+            "report": self.report or "",
+        }
 
 
 def _round(v, digits: int = 6):
@@ -260,12 +248,6 @@ def _round(v, digits: int = 6):
     if isinstance(v, float) and math.isfinite(v) and v != 0.0:
         return float(f"{v:.{digits}g}")
     return v
-
-
-def _map_sizes() -> dict[str, int]:
-    from .config import work_size
-
-    return {"map_positions": work_size(24, 8), "map_orientations": work_size(36, 8)}
 
 
 def crop_jobs(
@@ -280,8 +262,10 @@ def crop_jobs(
     and the fingerprint knows which size was run.  ``overrides`` (report
     parameter -> value) are applied to every row, after the table's values.
     """
-    from .crops import read_crop_table
+    from .crops import _default_map_sizes, read_crop_table
 
+    overrides = dict(overrides or {})
+    sizes = _default_map_sizes()
     records = read_crop_table(table)
     if only is not None:
         wanted = set(only)
@@ -291,13 +275,13 @@ def crop_jobs(
         records = [r for r in records if r.name in wanted]
     jobs = []
     for rec in records:
-        params = {**_map_sizes(), **rec.parameters(), **dict(overrides or {})}
-        params["estimated"] = [k for k in rec.estimates if k not in (overrides or {})]
+        params = {**sizes, **rec.parameters(), **overrides}
+        params["estimated"] = [k for k in rec.estimates if k not in overrides]
         # the report prints each input's source beside it; an override replaces the table's value
         params["sources"] = {
-            **{k: "batch runner (fracgrasp.config.work_size)" for k in _map_sizes()},
-            **{k: v for k, v in rec.sources.items() if k not in (overrides or {})},
-            **{k: "override for this batch" for k in (overrides or {})},
+            **{k: "batch runner (fracgrasp.config.work_size)" for k in sizes},
+            **{k: v for k, v in rec.sources.items() if k not in overrides},
+            **{k: "override for this batch" for k in overrides},
         }
         jobs.append(ReportJob(rec.name, params, origin=rec.origin))
     return jobs
@@ -783,11 +767,19 @@ def _fmt(v) -> str:
     return str(v)
 
 
-def write_index(results: Sequence[JobResult], out: str | Path, pending: Sequence[str] = ()) -> tuple[Path, Path]:
+def write_index(
+    results: Sequence[JobResult],
+    out: str | Path,
+    pending: Sequence[str] = (),
+    *,
+    title: str = "Crop reports",
+    figure: str | None = None,
+) -> tuple[Path, Path]:
     """Write ``index.csv`` and ``index.html`` comparing the jobs side by side.
 
     The CSV holds no timings, so the same batch gives the same index whatever
-    ran it.  The HTML links each report and shows failures with their error.
+    ran it.  The HTML links each report and shows failures with their error;
+    ``title`` heads it and ``figure`` (a path relative to ``out``) is shown under the title.
     """
     import csv
     import io
@@ -831,6 +823,7 @@ def write_index(results: Sequence[JobResult], out: str | Path, pending: Sequence
     for name in pending:
         body.append(f'<tr><td>{html.escape(name)}</td><td class="pending" colspan="{len(columns) - 1}">pending</td></tr>')
     n_ok = sum(r.status == "ok" for r in results)
+    picture = f'\n<img src="{html.escape(figure)}" alt="summary plot">' if figure else ""
     page = f"""<!DOCTYPE html>
 <html><head><meta charset="utf-8"><title>fracgrasp crop reports</title>
 <style>
@@ -841,7 +834,7 @@ th {{ background: #eee; }}
 td.long {{ min-width: 24em; font-size: 90%; }} td.long ul {{ margin: 0; padding-left: 1.2em; }}
 td.ok {{ color: #060; }} td.failed {{ color: #b00; font-weight: bold; }} td.pending {{ color: #888; }}
 </style></head><body>
-<h1>Crop reports</h1>
+<h1>{html.escape(title)}</h1>{picture}
 <p>{n_ok} of {len(results) + len(pending)} report(s) ok{", " + str(len(pending)) + " pending" if pending else ""}.
 Q &ge; 1 means the recommended grasp can deliver the failure wrench (eq. 14);
 squeeze is the largest normal force per finger it needs, against the crop's bruise limit.</p>
@@ -945,7 +938,5 @@ def run_sweep(
     jobs = sweep_jobs(base, grid)
     results = run_batch(jobs, out, **kwargs)
     plot_sweep(results, grid, Path(out) / "sweep.png")
-    page = Path(out) / "index.html"
-    text = page.read_text()
-    page.write_text(text.replace("<h1>Crop reports</h1>", f'<h1>Sweep of {html.escape(base.name)}</h1>\n<img src="sweep.png" alt="sweep summary">', 1))
+    write_index(results, out, title=f"Sweep of {base.name}", figure="sweep.png")  # the index again, headed by the plot
     return results

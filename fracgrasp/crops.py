@@ -380,6 +380,17 @@ def _check_log(path: tuple[Path, ...], text: str, origin: str) -> None:
         raise CropParameterError("friction_log", text, f"friction_log {text!r} fails validation: {exc}", origin) from None
 
 
+_MAP_SIZES = {"map_positions": (24, 8), "map_orientations": (36, 8)}
+"""(full, quick) Q-map sizes used when ``map_positions`` / ``map_orientations`` are empty."""
+
+
+def _default_map_sizes() -> dict[str, int]:
+    """The Q-map sizes an empty ``map_positions`` / ``map_orientations`` stands for, by :func:`fracgrasp.config.work_size`."""
+    from .config import work_size
+
+    return {key: work_size(full, quick) for key, (full, quick) in _MAP_SIZES.items()}
+
+
 def validate_parameters(params: Mapping[str, object], origin: str = "") -> CropParameters:
     """Check a report's parameters and convert them to SI: the first thing the report does.
 
@@ -500,18 +511,13 @@ def validate_parameters(params: Mapping[str, object], origin: str = "") -> CropP
     if len(pos) != 1:
         raise CropParameterError("crop_position_m", merged["crop_position_m"], "crop_position_m must be one point 'x y z'", origin)
 
-    from .config import work_size
-
     sizes = {}
-    for key, full, quick in (("map_positions", 24, 8), ("map_orientations", 36, 8)):
-        n = v[key]
-        if n is None:
-            n = work_size(full, quick)
+    for key, default in _default_map_sizes().items():
+        n = v[key] if v[key] is not None else default
         if n < 2:
             raise CropParameterError(key, merged[key], f"{key} must be at least 2, got {merged[key]!r}", origin)
         sizes[key] = n
 
-    raw = {k: v[k] for k in _SPECS}
     return CropParameters(
         crop_name=name,
         stem_profile=profile,
@@ -542,7 +548,7 @@ def validate_parameters(params: Mapping[str, object], origin: str = "") -> CropP
         crop_position=pos[0],
         map_positions=sizes["map_positions"],
         map_orientations=sizes["map_orientations"],
-        raw=raw,
+        raw=v,
     )
 
 
@@ -636,8 +642,8 @@ def read_crop_table(path: Path | str | None = None) -> list[CropRecord]:
     if not path.is_file():
         raise CropTableError(f"{path}: no such crop table")
     with path.open(newline="", encoding="utf-8") as fh:
-        lines = [ln for ln in fh if not ln.lstrip().startswith("#")]
-    reader = csv.DictReader(lines)
+        numbered = [(n, ln) for n, ln in enumerate(fh, start=1) if not ln.lstrip().startswith("#")]
+    reader = csv.DictReader(ln for _, ln in numbered)
     header = reader.fieldnames or []
     for col in TABLE_REQUIRED:
         if col not in header:
@@ -652,9 +658,9 @@ def read_crop_table(path: Path | str | None = None) -> list[CropRecord]:
             raise CropTableError(f"{path.name}: column {col!r} has no source column {col + SOURCE_SUFFIX!r}")
     records: list[CropRecord] = []
     seen: dict[str, int] = {}
-    # csv.DictReader skips nothing once comments are gone: data row i is on line i + 2
-    # of the comment-free text; count the real file line for messages.
-    real_lines = _data_line_numbers(path)
+    # File line numbers of the data rows, for messages: comment and blank lines are
+    # not rows (DictReader skips blank ones), and the first line left is the header.
+    real_lines = [n for n, ln in numbered if ln.strip()][1:]
     for i, row in enumerate(reader):
         line = real_lines[i] if i < len(real_lines) else i + 2
         name = (row.get("crop_name") or "").strip()
@@ -679,21 +685,6 @@ def read_crop_table(path: Path | str | None = None) -> list[CropRecord]:
                 sources[col] = src
         records.append(CropRecord(name, line, values, sources, (row.get("notes") or "").strip(), path))
     return records
-
-
-def _data_line_numbers(path: Path) -> list[int]:
-    """File line numbers of the data rows (after the header), skipping comment lines."""
-    out = []
-    header_seen = False
-    with path.open(newline="", encoding="utf-8") as fh:
-        for n, ln in enumerate(fh, start=1):
-            if ln.lstrip().startswith("#") or not ln.strip():
-                continue
-            if not header_seen:
-                header_seen = True
-                continue
-            out.append(n)
-    return out
 
 
 def load_crops(path: Path | str | None = None) -> dict[str, CropParameters]:

@@ -26,6 +26,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from functools import lru_cache
+from pathlib import Path
 
 import numpy as np
 
@@ -114,16 +115,27 @@ def _fit_log(files, with_table: bool = False):
 
     One point per slide segment (:func:`fracgrasp.riglogs.sliding_table`), as in
     Fig. 8(a)-(c); the intervals are the fit's Student-t intervals (relative weighting,
-    :func:`fracgrasp.identification.fit_friction_table`).
+    :func:`fracgrasp.identification.fit_friction_table`).  The report validates its
+    log (:func:`fracgrasp.crops.validate_parameters`) and then uses the fit, so the
+    last few fits are kept, keyed by each file's path, size and modification time.
     """
+    stamp = []
+    for f in map(Path, files):
+        st = f.stat()
+        stamp.append((str(f), st.st_size, st.st_mtime_ns))
+    fit, table = _fit_log_files(tuple(stamp))
+    return (fit, table.copy()) if with_table else fit
+
+
+@lru_cache(maxsize=4)
+def _fit_log_files(stamp: tuple) -> tuple:
     from .identification import fit_friction_table
     from .riglogs import load_rig_logs, sliding_table
 
     # The same fit as notebook 02: relative weighting, since segment means
     # scatter in proportion to the normal force.
-    table = sliding_table(load_rig_logs(list(files)))
-    fit = fit_friction_table(table)
-    return (fit, table) if with_table else fit
+    table = sliding_table(load_rig_logs([Path(name) for name, _, _ in stamp]))
+    return fit_friction_table(table), table
 
 
 # -- the failure task ----------------------------------------------------------
@@ -207,8 +219,7 @@ class HarvestPlan:
 
     @property
     def strategy(self) -> str | None:
-        rec = self.recommendation
-        return getattr(rec, "strategy", None) if rec is not None else None
+        return getattr(self.recommendation, "strategy", None)
 
     def results(self) -> dict[str, object]:
         """The key numbers for the batch index (JSON-ready, SI with units in the names)."""
@@ -249,11 +260,16 @@ class HarvestPlan:
         sq = self.squeeze
         if sq is not None:
             out["squeeze_N"] = _num(sq.max_normal_force) if sq.status != "slip" else None
-            out["squeeze_ok"] = bool(sq.status != "slip" and sq.max_normal_force <= self.params.bruise_limit * (1 + 1e-9))
+            out["squeeze_ok"] = bool(sq.status != "slip" and _within(sq.max_normal_force, self.params.bruise_limit))
         if self.arm is not None:
             out["arm_feasible"] = bool(self.arm.feasible)
             out["arm_reason"] = self.arm.reason
         return out
+
+
+def _within(value: float, limit: float) -> bool:
+    """``value <= limit`` up to a relative 1e-9, so a solver's last digit does not flip a verdict."""
+    return value <= limit * (1 + 1e-9)
 
 
 def _num(x):
@@ -294,10 +310,9 @@ def strategy_tasks(task: TaskResult) -> dict[str, np.ndarray]:
         name = {"bending": "bend", "torsion": "twist"}.get(r.mode, "bend+twist")
         return {name: np.asarray(r.wrench, dtype=float)}
     tasks: dict[str, np.ndarray] = {}
-    tol = 1 + 1e-9
-    if w.pure_bending_moment <= w.M_b_max * tol:
+    if _within(w.pure_bending_moment, w.M_b_max):
         tasks["bend"] = np.array([0, 0, 0, w.pure_bending_moment, 0, 0], dtype=float)
-    if w.pure_torsion_moment <= w.M_t_max * tol:
+    if _within(w.pure_torsion_moment, w.M_t_max):
         tasks["twist"] = np.array([0, 0, 0, 0, 0, w.pure_torsion_moment], dtype=float)
     if w.mode == "combined" or not tasks:
         tasks["bend+twist"] = np.asarray(w.wrench, dtype=float)
@@ -310,10 +325,10 @@ def excluded_strategies(task: TaskResult) -> dict[str, str]:
     out: dict[str, str] = {}
     if not task.feasible:
         return out
-    if w.pure_bending_moment > w.M_b_max * (1 + 1e-9):
+    if not _within(w.pure_bending_moment, w.M_b_max):
         out["bend"] = (f"pure bending fails the stem at {w.pure_bending_moment:.4g} N·m, "
                        f"beyond the {w.M_b_max:.4g} N·m that Δ allows")
-    if w.pure_torsion_moment > w.M_t_max * (1 + 1e-9):
+    if not _within(w.pure_torsion_moment, w.M_t_max):
         out["twist"] = (f"pure torsion fails the stem at {w.pure_torsion_moment:.4g} N·m, "
                         f"beyond the {w.M_t_max:.4g} N·m that Θ allows")
     return out
@@ -372,7 +387,7 @@ def plan_harvest(p: CropParameters, *, arm: bool = True) -> HarvestPlan:
             f"the best grasp cannot deliver the failure wrench within {fmax:.3g} N per finger (Q = {rec.ratio:.3g}): "
             f"it needs {squeeze.max_normal_force:.3g} N, so it would slip at the allowed squeeze"
         )
-    if squeeze.status != "slip" and squeeze.max_normal_force > p.bruise_limit * (1 + 1e-9):
+    if squeeze.status != "slip" and not _within(squeeze.max_normal_force, p.bruise_limit):
         warnings.append(f"squeeze {squeeze.max_normal_force:.3g} N per finger exceeds the bruise limit {p.bruise_limit:.3g} N")
     arm_result = None
     if arm:
@@ -517,14 +532,13 @@ def plot_q_map(ax, plan: HarvestPlan, strategy: str | None = None):
     t = qm.task_names.index(strategy)
     ratio = np.nanmax(qm.ratios[..., t], axis=1)  # (site, roll): best azimuth
     rolls = np.degrees(qm.rolls_rad)
+    step = rolls[1] - rolls[0] if len(rolls) > 1 else 1.0  # each roll's cell spans [roll, roll + step)
     img = ax.imshow(ratio.T, origin="lower", aspect="auto", cmap="jet",
-                    extent=(-0.5, len(qm.sites) - 0.5, rolls[0], rolls[-1] + (rolls[1] - rolls[0] if len(rolls) > 1 else 1)))
+                    extent=(-0.5, len(qm.sites) - 0.5, rolls[0], rolls[-1] + step))
     ax.figure.colorbar(img, ax=ax, label=f"{strategy}: ||w*|| / ||w_y||")
     if np.nanmax(ratio) > 1 > np.nanmin(ratio):
-        step = rolls[1] - rolls[0] if len(rolls) > 1 else 1.0
         ax.contour(np.arange(len(qm.sites)), rolls + step / 2, ratio.T, levels=[1.0], colors="w", linewidths=1.5)
     if strategy == rec.strategy:
-        step = rolls[1] - rolls[0] if len(rolls) > 1 else 1.0
         ax.plot([rec.index[0]], [math.degrees(rec.roll_rad) + step / 2], "w*", ms=16, mec="k")
     ax.set_xticks(range(len(qm.sites)), _site_labels(qm), rotation=60, fontsize=7)
     ax.set_ylabel("gripper roll (deg)")

@@ -121,6 +121,17 @@ def test_friction_from_a_rig_log_recovers_the_model(tmp_path):
     assert all(lo - 1e-9 <= getattr(fe.model, k) <= hi + 1e-9 for k, (lo, hi) in iv.items())
 
 
+def test_a_log_is_fitted_once_per_report_and_again_when_it_changes(tmp_path):
+    # validate_parameters checks the log by fitting it; friction_estimate reuses that fit.
+    log = _synthetic_log(tmp_path / "rig.csv", AnisotropicFriction(0.2, 0.0, 0.3))
+    p = crops.validate_parameters({**TINY, "friction_log": str(log)})
+    assert harvest.friction_estimate(p).fit is harvest._fit_log(p.friction_log)
+    # the same file rewritten with other friction is read again
+    _synthetic_log(log, AnisotropicFriction(0.25, 0.02, 0.4))
+    refit = harvest.friction_estimate(crops.validate_parameters({**TINY, "friction_log": str(log)}))
+    assert [refit.model.mxx, refit.model.mxy, refit.model.myy] == pytest.approx([0.25, 0.02, 0.4], abs=1e-6)
+
+
 def test_a_log_that_fails_validation_stops_at_the_parameters(tmp_path):
     bad = tmp_path / "bad.csv"
     bad.write_text("# simulated: yes\ntime_s,direction_deg\n0,30\n")
