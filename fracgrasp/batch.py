@@ -236,7 +236,8 @@ class JobResult:
             "crop": self.name,
             **dict(self.label),
             "status": self.status,
-            **{c: res.get(c) for c in _RESULT_COLUMNS},
+            # a swept input that is also a result column keeps its value when the job failed
+            **{c: res.get(c) if res.get(c) is not None else self.label.get(c) for c in _RESULT_COLUMNS},
             "warnings": " | ".join(str(w) for w in warnings),
             "error": self.error or "",
             "report": self.report or "",
@@ -789,7 +790,8 @@ def write_index(
     label_keys: list[str] = []
     for r in results:
         for k in r.label:
-            if k not in label_keys:
+            # A swept parameter that is also a result column (bruise_limit_N) is shown once.
+            if k not in label_keys and k not in INDEX_COLUMNS:
                 label_keys.append(k)
     columns = ["crop", *label_keys, *INDEX_COLUMNS[1:]]
     buf = io.StringIO()

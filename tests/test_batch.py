@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 from html.parser import HTMLParser
 
 import nbformat
@@ -45,7 +46,17 @@ def code():
 def local_run(table, code, tmp_path_factory):
     out = tmp_path_factory.mktemp("local")
     jobs = batch.crop_jobs(table, overrides=TINY)
-    results = batch.run_batch(jobs, out, backend="local", workers=2, code=code, progress=False)
+    # A caller's MPLBACKEND=Agg reaches the kernels; reports must still get their figures
+    # (test_reports_open_offline_with_figures_inline counts them).
+    saved = os.environ.get("MPLBACKEND")
+    os.environ["MPLBACKEND"] = "Agg"
+    try:
+        results = batch.run_batch(jobs, out, backend="local", workers=2, code=code, progress=False)
+    finally:
+        if saved is None:
+            os.environ.pop("MPLBACKEND")
+        else:
+            os.environ["MPLBACKEND"] = saved
     return out, jobs, results
 
 
@@ -264,6 +275,17 @@ def test_index_and_sweep_plot_from_results(tmp_path):
     assert "E: boom &lt;b&gt;" in (tmp_path / "index.html").read_text()
     png = batch.plot_sweep(results, grid, tmp_path / "sweep.png")
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_a_swept_result_column_appears_once_in_the_index(tmp_path):
+    results = [
+        _result("t__a", 0.5, "bend", {"bruise_limit_N": 10.0}),
+        _result("t__b", None, None, {"bruise_limit_N": 20.0}, status="failed"),
+    ]
+    batch.write_index(results, tmp_path)
+    header = (tmp_path / "index.csv").read_text().splitlines()[0].split(",")
+    assert header.count("bruise_limit_N") == 1
+    assert [r["bruise_limit_N"] for r in batch.read_index(tmp_path)][1] == "20.0"
 
 
 def test_cli_rejects_a_broken_table(tmp_path, capsys):
