@@ -7,8 +7,15 @@ modules that need them.
 from __future__ import annotations
 
 import pytest
+from hypothesis import settings
 
 import fracgrasp as fg
+
+# Property tests run the same examples on every machine (CI included): a
+# failure is then reproducible from the commit alone, and a busy 2-core
+# machine never turns a slow example into a deadline error.
+settings.register_profile("fracgrasp", deadline=None, derandomize=True, print_blob=True)
+settings.load_profile("fracgrasp")
 
 
 @pytest.fixture(scope="session")
