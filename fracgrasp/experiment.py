@@ -66,6 +66,7 @@ from .riglogs import (
     _check_time_increases,
     _numeric_column,
     _write_log_file,
+    header_says_simulated,
     read_log_header,
 )
 
@@ -994,7 +995,7 @@ class FailureLog:
 
     @property
     def simulated(self) -> bool:
-        return self.metadata.get("simulated", "").strip().lower() in ("yes", "true", "1")
+        return header_says_simulated(self.metadata)
 
     @property
     def n_contacts(self) -> int:

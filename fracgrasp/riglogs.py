@@ -152,6 +152,11 @@ class RigLogError(ValueError):
         super().__init__(prefix + message)
 
 
+def header_says_simulated(metadata) -> bool:
+    """True when a log header (rig or failure log) says ``simulated: yes`` (or true/1)."""
+    return str(metadata.get("simulated", "")).strip().lower() in ("yes", "true", "1")
+
+
 @dataclass(frozen=True, eq=False)
 class RigLog:
     """A validated rig log: its metadata and samples (numeric columns as floats).
@@ -170,7 +175,7 @@ class RigLog:
     @property
     def simulated(self) -> bool:
         """True when the header says ``simulated: yes``."""
-        return self.metadata.get("simulated", "").strip().lower() in ("yes", "true", "1")
+        return header_says_simulated(self.metadata)
 
     @property
     def material(self) -> str:
