@@ -178,28 +178,11 @@ def test_results_without_sensitivity_say_none():
     assert plan.results()["sensitivity"] is None
 
 
-def test_an_abscission_row_says_its_sensitivity_is_of_the_uniform_beam():
-    """The fast model's loads are the beam's (the row's S_u and c), the plan's the joint's: at the
-    nominal inputs its bend ratio is the plan's scaled by the two pure bending moments (eq. 14 is
-    linear along one wrench direction), and the results and warnings say which model it is."""
-    rec = next(r for r in crops.read_crop_table() if r.name == "apple")
-    p = crops.validate_parameters({**rec.validate().raw, **TINY})
-    assert p.failure_model == "abscission"
-    m = models.crop_models(p)
-    plan = harvest.plan_harvest(m, arm=False, sensitivity=SMALL)
-    res = plan.results()["sensitivity"]
-    assert res["model"] == sens.MODEL and res["stem_model"] == "abscission"
-    assert len(res["warnings"]) == 1 and "abscission" in res["warnings"][0]
-    assert any(w.startswith("sensitivity: the sensitivity's fast model") for w in plan.warnings)
-    inputs = sens.crop_inputs(m, SMALL)
-    model = sens.PlanModel(m, plan.q_map, plan.strategies, inputs)
-    out = model({i.name: np.array([i.nominal]) for i in inputs})
-    bend = next(s for s in plan.strategies if s.strategy == "bend")
-    joint_M_b = p.abscission_tensile_strength * math.pi * p.abscission_radius**3 / 4
-    beam_M_b = p.ultimate_strength * math.pi * p.section().c ** 3 / 4
-    assert out["ratio:bend"][0] == pytest.approx(bend.ratio * joint_M_b / beam_M_b, rel=1e-6)
-    # a uniform row: the same model, no warning
+def test_a_uniform_row_says_its_fast_model_is_the_beam():
+    """(An abscission row's fast model is its joint: tests/test_sensitivity_models.py.)"""
     _, tomato = _plan()
     m_t = models.crop_models(tomato.params)
     r_t = sens.plan_sensitivity(m_t, tomato.q_map, tomato.strategies, SMALL).results()
-    assert r_t["model"] == sens.MODEL and r_t["stem_model"] == "uniform" and r_t["warnings"] == []
+    assert r_t["model"] == sens.MODEL == sens.MODELS["uniform"]
+    assert r_t["stem_model"] == "uniform" and r_t["warnings"] == []
+    assert "ultimate_strength_MPa" in r_t["inputs"]

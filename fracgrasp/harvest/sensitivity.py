@@ -45,12 +45,20 @@ all samples in one batch of :func:`fracgrasp.grasping.simplex.simplex_reach`.  T
 of a strategy may move when the inputs change; this model keeps the nominal one (as the robust
 map's candidates do), so it is a sensitivity of the plan as recommended.
 
-The fast model's stem is the uniform beam (:data:`MODEL`), whatever the row's ``failure_model``:
-on an ``abscission`` row the plan scores the joint's loads
-(:func:`fracgrasp.crop.detachment.strategy_loads`), whose columns (``abscission_*``) are not
-among the inputs here, so the indices and flips are of the beam's loads, not the plan's.  The
-results say so (``model``, ``stem_model``) and carry a warning on such a row
-(:func:`flip_warnings` passes it on to the plan's warnings), never a silent mismatch.
+The fast model's stem is the row's (``failure_model``, :data:`MODELS`).  On a ``uniform`` row
+it is the beam above.  On an ``abscission`` row the loads are the joint's
+(:func:`joint_wrenches`: the closed form of
+:meth:`fracgrasp.mechanics.abscission.AbscissionJoint.cheapest_failure`, vectorised, the loads
+:func:`fracgrasp.crop.detachment.strategy_loads` gives the plan), the beam's strength is not an
+input, and the joint's radius, σ_t and τ_s are, spread as their calibration says
+(:func:`joint_inputs`: the fit's lognormal, its correlations kept by conditioning in the order
+a, σ_t, τ_s); the stem's radius, E, ν and l still set the box that Δ and Θ allow (eq. 7-8).
+
+How close the fast loads are to the full ones (``tests/test_sensitivity_models.py``, random
+rows): the joint's to round-off (a closed form both ways, <= 1e-9 relative); the beam's
+minimised hand force to <= 1e-9 relative, and its loads to about 1e-6 of that force, since a
+minimum located by comparing costs is located only to about the square root of the cost's
+round-off (the cost is flat there: a shift δ along the envelope changes it by O(δ^2)).
 
 Flips
 -----
@@ -75,7 +83,10 @@ from scipy.stats import norm
 
 from ..core import paths
 from ..core.config import work_size
+from ..crop.calibration import Calibration, fit_with_ratio_if_needed
+from ..crop.detachment import ABSCISSION_MODEL
 from ..crop.models import CropModels
+from ..crop.parameters import ABSCISSION_COLUMNS, CropParameters
 from ..crop.table import read_crop_table
 from ..grasping.planner import QualityMap, quality_map
 from ..grasping.quality import force_program, task_rows
@@ -93,6 +104,9 @@ __all__ = [
     "input_source",
     "crop_inputs",
     "strategy_wrenches",
+    "joint_inputs",
+    "joint_wrenches",
+    "MODELS",
     "sobol_indices",
     "plan_sensitivity",
     "flip_warnings",
@@ -104,7 +118,11 @@ FIELD_MEASUREMENTS = paths.DATA / "field_measurements.csv"
 OUTPUTS = ("p_success", "strategy")
 
 MODEL = "uniform beam (virtual cylinder)"
-"""The stem model of the fast plan model (:func:`strategy_wrenches`), on every row."""
+"""The stem model of the fast plan model on a ``uniform`` row (:func:`strategy_wrenches`)."""
+
+MODELS = {"uniform": MODEL, "abscission": ABSCISSION_MODEL}
+"""The fast plan model's stem for each ``failure_model``: the beam, or the row's abscission joint
+(:func:`joint_wrenches`; the name :func:`fracgrasp.crop.detachment.detachment_load` gives it)."""
 
 
 @dataclass(frozen=True)
@@ -162,12 +180,19 @@ class UncertainInput:
     nominal : float
         The row's value in the column's unit.
     unit : str
-    kind : {'lognormal', 'loguniform', 'uniform'}
+    kind : {'lognormal', 'median_lognormal', 'loguniform', 'uniform'}
     spread : tuple of float
-        ``(cv,)`` for a lognormal factor of mean 1, ``(low, high)`` in the column's unit otherwise.
+        ``(cv,)`` for a lognormal factor of mean 1, ``(log_sd,)`` for a lognormal of median
+        :attr:`nominal` (a calibrated parameter, whose fit is in logarithms), ``(low, high)`` in
+        the column's unit otherwise.
     key : str
         The parameter of the fast model it sets (``c``, ``S``, ``friction``, ...), as a factor
         of its nominal value (``nu`` as a value).
+    given : tuple of (str, float)
+        ``(input name, exponent)`` pairs of earlier inputs this one is conditional on: the
+        model's parameter is ``x Π (x_k / x_k0)^e_k`` (x this input's value, x_k those inputs'),
+        so that independent inputs carry a correlated joint distribution
+        (:func:`joint_inputs`); empty for an input on its own.
     """
 
     name: str
@@ -177,18 +202,21 @@ class UncertainInput:
     kind: str
     spread: tuple
     key: str
+    given: tuple = ()
 
     def __post_init__(self) -> None:
         if self.source not in ("measured", "estimate", "paper"):
             raise ValueError(f"source must be measured, estimate or paper, got {self.source!r}")
-        if self.kind not in ("lognormal", "loguniform", "uniform"):
-            raise ValueError(f"kind must be lognormal, loguniform or uniform, got {self.kind!r}")
+        if self.kind not in _KINDS:
+            raise ValueError(f"kind must be one of {_KINDS}, got {self.kind!r}")
 
     def values(self, u) -> np.ndarray:
         """The input at probabilities ``u`` in (0, 1) (inverse CDF), in the column's unit."""
         u = np.clip(np.asarray(u, dtype=float), 1e-12, 1.0 - 1e-12)
         if self.kind == "lognormal":
             return self.nominal * lognormal_factors(_Quantiles(u), float(self.spread[0]), u.size)
+        if self.kind == "median_lognormal":
+            return self.nominal * np.exp(float(self.spread[0]) * norm.ppf(u))
         lo, hi = self.spread
         if self.kind == "loguniform":
             return lo * (hi / lo) ** u
@@ -196,9 +224,14 @@ class UncertainInput:
 
     @property
     def plausible_range(self) -> tuple[float, float]:
-        """The 2.5 and 97.5 % points (the bounds of a uniform or log-uniform input)."""
-        lo, hi = self.values(np.array([0.025, 0.975])) if self.kind == "lognormal" else self.spread
+        """The 2.5 and 97.5 % points (the bounds of a uniform or log-uniform input); of a
+        conditional input (:attr:`given`), with the inputs it is conditional on at their nominal."""
+        lognormal = self.kind in ("lognormal", "median_lognormal")
+        lo, hi = self.values(np.array([0.025, 0.975])) if lognormal else self.spread
         return float(lo), float(hi)
+
+
+_KINDS = ("lognormal", "median_lognormal", "loguniform", "uniform")
 
 
 class _Quantiles:
@@ -297,6 +330,7 @@ def crop_inputs(
         unc.strength_cv if unc is not None else crop_uncertainty(m, n_bootstrap=2).strength_cv
     )
     friction_cv = unc.friction_cv if unc is not None else _log_friction_cv(m)
+    joint = p.failure_model == "abscission"
     rows = [  # (column, key, nominal in the column's unit, unit, the uncertainty module's CV)
         (_STEM_COLUMN[p.stem_profile], "c", p.section().c * 1e3, "mm", DEFAULT_CV),
         ("stem_length_mm", "l", p.stem_length * 1e3, "mm", DEFAULT_CV),
@@ -312,6 +346,8 @@ def crop_inputs(
         ),
         ("bruise_limit_N", "f_lim", p.bruise_limit, "N", DEFAULT_CV),
     ]
+    if joint:  # the joint's strengths fail it; the beam's strength is not used
+        rows = [r for r in rows if r[1] != "S"]
     if given_length:
         rows.append(("fruit_length_mm", "h", p.fruit_length * 1e3, "mm", DEFAULT_CV))
     if "max_deflection" in lim:
@@ -328,6 +364,8 @@ def crop_inputs(
             continue
         src = sources.get(col)
         out.append(_input(col, key, float(nominal), unit, (input_source(src), src, cv), k))
+    if joint:
+        out += joint_inputs(p, sources, k)
     if m.friction.table is None:
         cols = ("friction_mxx", "friction_mxy", "friction_myy")
         kinds = [input_source(sources.get(c)) for c in cols]
@@ -341,6 +379,111 @@ def crop_inputs(
             )
         )
     return tuple(out)
+
+
+_JOINT_INPUTS = (  # (column, key of the fast model, the calibration's parameter, SI -> unit)
+    ("abscission_radius_mm", "aj", "radius", 1e3),
+    ("abscission_tensile_MPa", "st", "tensile_strength", 1e-6),
+    ("abscission_shear_MPa", "ts", "shear_strength", 1e-6),
+)
+
+
+def joint_inputs(
+    p: CropParameters, sources: Mapping[str, str], estimate_factor: float = 2.0
+) -> tuple[UncertainInput, ...]:
+    r"""The uncertain inputs of a row's abscission joint: its radius a, σ_t and τ_s.
+
+    When :func:`fracgrasp.crop.calibration.fit_with_ratio_if_needed` calibrates the row (its
+    crop has measured detachment loads) and the row's three values lie within the fit's 95 %
+    intervals, the inputs follow the fit: ``ln θ = ln(a, σ_t, τ_s)`` is normal with the fit's
+    covariance C (the profile intervals of :meth:`fracgrasp.crop.calibration.Calibration.interval`
+    are its marginals), centred on the row's values.  Its correlations are strong (a pull fixes
+    ``σ_t a^2``, so a larger radius means a weaker joint), and Sobol indices need independent
+    inputs, so the joint normal is written in the order a, σ_t, τ_s as independent conditional
+    parts (the Rosenblatt transformation of Mara and Tarantola, "Variance-based sensitivity
+    indices for models with dependent inputs", *Reliab. Eng. Syst. Safe.* 107 (2012) 115-121):
+    with ``C = L L^T`` (Cholesky), ``D = diag L`` and ``M = L D^{-1}`` (unit lower triangular),
+
+    .. math::  \ln θ - \ln θ_0 = M (\ln x - \ln θ_0),
+
+    x independent lognormals of median θ_0 and log-SD D: a (its prior, the row's stem radius),
+    σ_t given a, τ_s given a and σ_t (:attr:`UncertainInput.given` holds M's exponents; for the
+    apple ``σ_t ∝ a^{-2}`` and ``τ_s ∝ a^{-3}``, the measured pull and twist held).  An index
+    of the radius thus includes what it moves through the strengths fitted with it, and a flip
+    sweep of the radius keeps the measured loads.
+
+    Otherwise (no measurement of the crop, or a row the fit does not describe) each column is
+    an input on its own by its ``_src``, as every other column is (:func:`crop_inputs`).
+    """
+    joint = p.abscission_joint()
+    if joint is None:
+        raise ValueError(
+            f"crop {p.crop_name!r}: failure_model 'abscission' needs {list(ABSCISSION_COLUMNS)}"
+        )
+    nominal = {
+        "radius": joint.radius,
+        "tensile_strength": joint.tensile_strength,
+        "shear_strength": joint.shear_strength,
+    }
+    kinds = {col: input_source(sources.get(col)) for col, *_ in _JOINT_INPUTS}
+    fit = _joint_calibration(p, nominal)
+    if fit is None:
+        return tuple(
+            _input(
+                col,
+                key,
+                nominal[par] * k,
+                _UNITS[col],
+                (kinds[col], sources.get(col), DEFAULT_CV),
+                estimate_factor,
+            )
+            for col, key, par, k in _JOINT_INPUTS
+        )
+    order = [fit.names.index(par) for _, _, par, _ in _JOINT_INPUTS]
+    L = np.linalg.cholesky(fit.log_cov[np.ix_(order, order)])
+    D = np.diag(L)
+    M = L / D[None, :]
+    out = []
+    for i, (col, key, par, k) in enumerate(_JOINT_INPUTS):
+        given = tuple(
+            (_JOINT_INPUTS[j][0], float(M[i, j])) for j in range(i) if abs(M[i, j]) > 1e-12
+        )
+        out.append(
+            UncertainInput(
+                col,
+                kinds[col],
+                nominal[par] * k,
+                _UNITS[col],
+                "median_lognormal",
+                (float(D[i]),),
+                key,
+                given,
+            )  # fmt: skip
+        )
+    return tuple(out)
+
+
+_JOINT_KEYS = tuple(key for _, key, _, _ in _JOINT_INPUTS)
+
+_UNITS = {
+    "abscission_radius_mm": "mm",
+    "abscission_tensile_MPa": "MPa",
+    "abscission_shear_MPa": "MPa",
+}
+
+
+def _joint_calibration(p: CropParameters, nominal: Mapping[str, float]) -> Calibration | None:
+    """The row's calibrated joint, if its crop has measurements and the row lies within its 95 %
+    intervals; None otherwise."""
+    try:
+        fit = fit_with_ratio_if_needed(p)
+    except (ValueError, OSError):  # no measurement of the crop, or no table to read
+        return None
+    for name, value in nominal.items():
+        lo, hi = fit.interval(name)
+        if not lo <= value <= hi:
+            return None
+    return fit
 
 
 def _input(col, key, nominal, unit, source, k) -> UncertainInput:
@@ -406,16 +549,10 @@ def strategy_wrenches(q: Mapping[str, np.ndarray], ductile: bool, strategies) ->
     dict
         name -> ``(wrench (n, 6), feasible (n,) bool)``.
     """
-    c, S, length = q["c"], q["S"], q["l"]
+    c, S = q["c"], q["S"]
     A, I = math.pi * c**2, math.pi * c**4 / 4.0  # noqa: E741 - the paper's symbol
     P = 2.0 * I
-    R = q["E"] / (2.0 * (1.0 + q["nu"]))
-    EI = q["E"] * I
-    if q.get("delta_is_deflection"):
-        B = 2.0 * EI * q["delta"] / length**2
-    else:
-        B = q["delta"] * EI / length
-    T = q["theta"] * R * P / length
+    B, T = _motion_box(q)
     k_a, k_b, k_s = 1.0 / A, c / I, c / P
     tau0 = S / math.sqrt(3.0) if ductile else S
     out = {}
@@ -475,6 +612,92 @@ def strategy_wrenches(q: Mapping[str, np.ndarray], ductile: bool, strategies) ->
         w[:, 2], w[:, 3], w[:, 5] = -f, m, t
         out[name] = (w, ok)
     return out
+
+
+def _motion_box(q: Mapping[str, np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+    """``(B, T)`` (N m): the largest M_b and M_t that Δ and Θ allow on the stem's virtual
+    cylinder (eq. 7-8, :func:`fracgrasp.mechanics.stiffness.motion_box`), per sample."""
+    c, length = q["c"], q["l"]
+    I = math.pi * c**4 / 4.0  # noqa: E741 - the paper's symbol
+    R = q["E"] / (2.0 * (1.0 + q["nu"]))
+    EI = q["E"] * I
+    if q.get("delta_is_deflection"):
+        B = 2.0 * EI * q["delta"] / length**2
+    else:
+        B = q["delta"] * EI / length
+    return B, q["theta"] * R * (2.0 * I) / length
+
+
+def joint_wrenches(q: Mapping[str, np.ndarray], strategies) -> dict:
+    r"""Each strategy's failure wrench on an abscission joint, vectorised over samples.
+
+    :meth:`fracgrasp.mechanics.abscission.AbscissionJoint.cheapest_failure` per sample, its closed
+    form term by term: the joint's pure loads :math:`F_0 = σ_t π a^2`,
+    :math:`M_{b0} = σ_t π a^3 / 4`, :math:`M_{t0} = τ_s π a^3 / 2` (``q``: ``aj`` = a in m,
+    ``st`` = σ_t and ``ts`` = τ_s in Pa), the least hand force :math:`\|(F, M_b / l_b, M_t /
+    l_t)\|` on the quarter circle :math:`(f + b)^2 + t^2 = 1` within the box ``M_b <= B``,
+    ``M_t <= T`` that Δ and Θ allow through the stem's stiffness (:func:`_motion_box`, the
+    keys of :func:`strategy_wrenches`), taken at the best of the closed form's candidate points
+    (the ends of the twist's range, the kink of the bend's clip, the stationary point past it).
+    Every strategy weighs by the hand's force, ``bend+twist`` too (the joint's
+    ``bend_and_twist``, as the plan scores it).
+
+    Returns
+    -------
+    dict
+        name -> ``(wrench (n, 6), feasible (n,) bool)``, as :func:`strategy_wrenches`.
+    """
+    a, sig, tau = q["aj"], q["st"], q["ts"]
+    F0 = sig * math.pi * a**2
+    B0 = sig * math.pi * a**3 / 4.0
+    T0 = tau * math.pi * a**3 / 2.0
+    B, T = _motion_box(q)
+    alpha, beta, gamma = F0, B0 / q["l_b"], T0 / q["l_t"]
+    n = a.size
+    out = {}
+    for name in strategies:
+        used = STRATEGY_LOADS[name]
+        pull = "F" in used
+        b_max = B / B0 if "M_b" in used else np.zeros(n)
+        t_max = T / T0 if "M_t" in used else np.zeros(n)
+        with np.errstate(invalid="ignore"):  # inf limits: inf * inf, 1 - inf
+            s_low = np.sqrt(np.maximum(1.0 - t_max * t_max, 0.0))
+        s_high = np.ones(n) if pull else np.minimum(1.0, b_max)
+        ok = ~(s_low > s_high * (1.0 + _JOINT_REL_TOL))
+        s_low = np.minimum(s_low, s_high)
+        share = alpha**2 / (alpha**2 + beta**2) if pull else np.ones(n)
+
+        def loads(s, share=share, b_max=b_max, t_max=t_max, pull=pull):
+            b = np.minimum(s * share, b_max)
+            f = s - b if pull else np.zeros_like(s)
+            t = np.minimum(np.sqrt(np.maximum(1.0 - s * s, 0.0)), t_max)
+            return f, b, t
+
+        def cost(s, loads=loads):
+            f, b, t = loads(s)
+            return np.hypot(np.hypot(alpha * f, beta * b), gamma * t)
+
+        finite = (b_max > 0.0) & np.isfinite(b_max)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            kink = np.where(finite, b_max / share, np.nan)
+            stationary = np.where(
+                finite & pull & (alpha > gamma), alpha**2 * b_max / (alpha**2 - gamma**2), np.nan
+            )
+        best = s_high
+        for cand in (s_low, kink, stationary):  # in cheapest_failure's order: the first least
+            inside = (s_low <= cand) & (cand <= s_high)  # False at NaN
+            c_safe = np.where(inside, cand, best)
+            best = np.where(inside & (cost(c_safe) < cost(best)), c_safe, best)
+        f, b, t = loads(best)
+        w = np.zeros((n, 6))
+        w[:, 2], w[:, 3], w[:, 5] = -f * F0, b * B0, t * T0
+        w[~ok] = 0.0
+        out[name] = (w, ok)
+    return out
+
+
+_JOINT_REL_TOL = 1e-9
+"""A pure load within this fraction beyond its motion limit is on it (as in mechanics.abscission)."""
 
 
 def _minimise(cost, lo, hi, n_grid: int = 33, iterations: int = 32):
@@ -616,6 +839,11 @@ class PlanModel:
             "delta": lim.get("max_deflection", lim.get("max_bend_angle", math.inf)),
             "theta": lim.get("max_twist", math.inf), "friction": 1.0, "f_lim": p.bruise_limit,
         }  # fmt: skip
+        self.joint = p.failure_model == "abscission"
+        if self.joint:
+            j = p.abscission_joint()
+            assert j is not None  # validate_parameters: an abscission row has its joint
+            self.si.update(aj=j.radius, st=j.tensile_strength, ts=j.shear_strength)
         self.deflection = "max_deflection" in lim
         self.grip = m.finger_force_limit if m.finger_force_limit < p.bruise_limit else math.inf
         self.inputs = {i.name: i for i in inputs}
@@ -634,6 +862,14 @@ class PlanModel:
             else:  # ruled out at the nominal inputs: its pure load's best grasp
                 missing[s.strategy] = s
         for name, s in missing.items():
+            # no load at the nominal inputs (a joint's relaxed bend+twist): its pure loads together
+            if not np.any(s.wrench):
+                pure = [
+                    by_name[k].wrench
+                    for k, used in STRATEGY_LOADS.items()
+                    if len(used) == 1 and used[0] in STRATEGY_LOADS[name] and k in by_name
+                ]
+                s = replace(s, wrench=np.sum(pure, axis=0))
             out[name] = self._best_of(s)
         return out
 
@@ -655,6 +891,11 @@ class PlanModel:
             if name in X:
                 v = np.asarray(X[name], dtype=float)
                 q[inp.key] = v if inp.key == "nu" else self.si[inp.key] * v / inp.nominal
+        for inp in self.inputs.values():  # conditional inputs (joint_inputs)
+            for other, exponent in inp.given:
+                if other in X:
+                    ratio = np.asarray(X[other], dtype=float) / self.inputs[other].nominal
+                    q[inp.key] = q[inp.key] * ratio**exponent
         if "h" not in {i.key for i in self.inputs.values()}:
             q["h"] = self.si["h"] * q["a"] / self.si["a"]  # a sphere, or a fruit of one shape
         q["l_b"], q["l_t"] = q["l"] + q["h"], q["a"]
@@ -665,7 +906,10 @@ class PlanModel:
     def __call__(self, X: Mapping[str, np.ndarray]) -> dict:
         n = len(next(iter(X.values())))
         q = self.params(X, n)
-        loads = strategy_wrenches(q, self.ductile, self.names)
+        if self.joint:
+            loads = joint_wrenches(q, self.names)
+        else:
+            loads = strategy_wrenches(q, self.ductile, self.names)
         nominal = (self.si["l"], self.si["a"], self.si["h"])
         ratio = {}
         for name in self.names:
@@ -785,7 +1029,7 @@ class PlanSensitivity:
     p_success_mean, strategy_kept : float
         Means of the two 0/1 outputs over the design.
     stem_model : str
-        The row's ``failure_model``; the fast model's is :data:`MODEL` whatever it is.
+        The row's ``failure_model``, the fast model's too (:data:`MODELS`).
     """
 
     inputs: tuple
@@ -801,14 +1045,25 @@ class PlanSensitivity:
     stem_model: str = "uniform"
 
     @property
+    def model(self) -> str:
+        """The fast model's stem model in words (:data:`MODELS`)."""
+        return MODELS[self.stem_model]
+
+    @property
     def warnings(self) -> tuple[str, ...]:
-        """Why the indices may not describe the plan: a row whose stem model is not :data:`MODEL`."""
-        if self.stem_model == "uniform":
+        """Why the indices may not describe the plan: an abscission row whose joint is not spread
+        by its calibration (no measurement of the crop, or values outside the fit's intervals)."""
+        if self.stem_model != "abscission":
+            return ()
+        loose = [
+            i.name for i in self.inputs if i.key in _JOINT_KEYS and not i.kind == "median_lognormal"
+        ]
+        if not loose:
             return ()
         return (
-            f"the sensitivity's fast model is the {MODEL} (the row's strength and stem radius); "
-            f"the plan scored the {self.stem_model} model, whose inputs are not varied here, so "
-            "these indices and flips are of the beam's loads, not the plan's",
+            f"no calibration describes this row's abscission joint ({', '.join(loose)} outside "
+            "the fit's 95 % intervals, or no measurement of the crop): the sensitivity spreads "
+            "them by their sources, without the correlations a fit would give",
         )
 
     def top_inputs(self, n: int = 3) -> list[dict]:
@@ -835,7 +1090,7 @@ class PlanSensitivity:
             "samples": int(self.samples),
             "seconds": float(self.seconds),
             "driven_by": list(self.driven_by),
-            "model": MODEL,
+            "model": self.model,
             "stem_model": self.stem_model,
             "warnings": list(self.warnings),
             "p_success_mean": float(self.p_success_mean),
@@ -853,6 +1108,8 @@ class PlanSensitivity:
                     "nominal": i.nominal,
                     "unit": i.unit,
                     "range": list(i.plausible_range),
+                    "kind": i.kind,
+                    "given": {name: e for name, e in i.given},
                 }
                 for i in self.inputs
             },  # fmt: skip
@@ -958,7 +1215,7 @@ def plan_sensitivity(
 
 def flip_warnings(results: Mapping | None) -> list[str]:
     """One warning in words per flip of ``PlanSensitivity.results()`` (none for None), after its
-    own ``warnings`` (the stem-model mismatch of an abscission row)."""
+    own ``warnings`` (an abscission joint spread without its calibration)."""
     if not results:
         return []
     out = list(results.get("warnings") or ())
