@@ -400,8 +400,9 @@ def joint_inputs(
     are its marginals), centred on the row's values.  Its correlations are strong (a pull fixes
     ``σ_t a^2``, so a larger radius means a weaker joint), and Sobol indices need independent
     inputs, so the joint normal is written in the order a, σ_t, τ_s as independent conditional
-    parts (the Rosenblatt transformation of Mara and Tarantola, "Variance-based sensitivity
-    indices for models with dependent inputs", *Reliab. Eng. Syst. Safe.* 107 (2012) 115-121):
+    parts (the Rosenblatt transformation, as in Mara, Tarantola and Annoni, "Non-parametric
+    methods for global sensitivity analysis of model output with dependent inputs", *Environ.
+    Model. Softw.* 72 (2015) 173-183, https://hal.archives-ouvertes.fr/hal-01182302):
     with ``C = L L^T`` (Cholesky), ``D = diag L`` and ``M = L D^{-1}`` (unit lower triangular),
 
     .. math::  \ln θ - \ln θ_0 = M (\ln x - \ln θ_0),
