@@ -5,7 +5,9 @@ the baseline), then :func:`fracgrasp.harvest.sensitivity.plan_sensitivity` on th
 full size (256 Saltelli base samples, ``256 (D + 2)`` evaluations, 17-point sweeps) and the
 quick size (32, 9 points; what ``FRACGRASP_QUICK=1`` takes).  Printed per row: the wall and CPU
 seconds of each, the sensitivity's time as a multiple of the plan's, and what calling the
-planner once per sample would cost (the plan's time times the evaluations).  The goal is at
+planner once per sample would cost (the plan's time times the evaluations), and the fast
+model's stem (``beam``, or ``joint`` on an abscission row: the joint's closed forms and its
+calibrated inputs, :func:`fracgrasp.harvest.sensitivity.joint_inputs`).  The goal is at
 most 3 s per row at full size (issue 18 §7's ceiling is 30 s); the load is printed before and
 after, since the machine is shared.  Run it at full size (do not set ``FRACGRASP_QUICK``)::
 
@@ -44,7 +46,7 @@ def main() -> None:
     rows = [r for r in read_crop_table() if not args.crops or r.name in args.crops]
     print(
         f"{'crop':22s} {'plan s':>7s} | {'size':5s} {'evals':>6s} {'wall s':>7s} {'cpu s':>6s}"
-        f" {'x plan':>7s} {'planner/sample s':>16s} | top input, flips"
+        f" {'x plan':>7s} {'planner/sample s':>16s} | model, top input, flips"
     )
     worst = 0.0
     for rec in rows:
@@ -62,10 +64,11 @@ def main() -> None:
                 if size == "full":
                     worst = max(worst, wall)
                 top = r["top_inputs"][0]["input"] if r["top_inputs"] else "-"
+                stem = "joint" if r["stem_model"] == "abscission" else "beam"
                 print(
                     f"{rec.name:22s} {plan_s:7.2f} | {size:5s} {r['samples']:6d} {wall:7.2f}"
                     f" {cpu:6.2f} {wall / plan_s:7.1f} {plan_s * r['samples']:16.0f} |"
-                    f" {top}, {len(r['flips'])}"
+                    f" {stem}, {top}, {len(r['flips'])}"
                 )
     print(f"slowest full-size row {worst:.2f} s (goal {GOAL_S:g} s); load {os.getloadavg()}")
 

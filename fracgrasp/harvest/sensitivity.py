@@ -105,6 +105,7 @@ __all__ = [
     "crop_inputs",
     "strategy_wrenches",
     "joint_inputs",
+    "joint_calibration",
     "joint_wrenches",
     "MODELS",
     "sobol_indices",
@@ -427,7 +428,7 @@ def joint_inputs(
         "shear_strength": joint.shear_strength,
     }
     kinds = {col: input_source(sources.get(col)) for col, *_ in _JOINT_INPUTS}
-    fit = _joint_calibration(p, nominal)
+    fit = joint_calibration(p)
     if fit is None:
         return tuple(
             _input(
@@ -473,13 +474,23 @@ _UNITS = {
 }
 
 
-def _joint_calibration(p: CropParameters, nominal: Mapping[str, float]) -> Calibration | None:
-    """The row's calibrated joint, if its crop has measurements and the row lies within its 95 %
-    intervals; None otherwise."""
+def joint_calibration(p: CropParameters) -> Calibration | None:
+    """The row's calibrated joint (:func:`fracgrasp.crop.calibration.fit_with_ratio_if_needed`),
+    if its crop has measured detachment loads and the row's joint (radius, σ_t, τ_s) lies within
+    the fit's 95 % intervals; None otherwise (no joint, no measurement, a row the fit does not
+    describe)."""
+    joint = p.abscission_joint()
+    if joint is None:
+        return None
     try:
         fit = fit_with_ratio_if_needed(p)
     except (ValueError, OSError):  # no measurement of the crop, or no table to read
         return None
+    nominal = {
+        "radius": joint.radius,
+        "tensile_strength": joint.tensile_strength,
+        "shear_strength": joint.shear_strength,
+    }
     for name, value in nominal.items():
         lo, hi = fit.interval(name)
         if not lo <= value <= hi:

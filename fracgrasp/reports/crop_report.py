@@ -31,8 +31,13 @@ from collections.abc import Iterator, Mapping, Sequence
 from contextlib import contextmanager
 
 from ..core.validation import PlausibilityWarning
+from ..crop.detachment import ABSCISSION_MODEL, crop_levers, detachment_load, strategy_loads
 from ..crop.models import ROBOT_OF_GRIPPER, excluded_strategies, finger_force_limit
+from ..crop.parameters import CropParameters
+from ..crop.table import read_crop_table
 from ..harvest.plan import HarvestPlan
+from ..harvest.sensitivity import joint_calibration
+from ..harvest.strategies import load_words
 from ..robots.grippers import load_gripper
 
 __all__ = [
@@ -52,6 +57,7 @@ __all__ = [
     "check_sections",
     "at_a_glance",
     "task_text",
+    "joint_task_text",
     "friction_text",
     "q_map_text",
     "squeeze_text",
@@ -483,8 +489,20 @@ def at_a_glance(summary: Mapping) -> str:
     return "\n".join(lines)
 
 
-def task_text(plan: HarvestPlan) -> str:
-    """Section 1: the stem as a beam, its pure failure moments, the Δ/Θ limits and the wrench of eq. (9)."""
+def task_text(plan: HarvestPlan, sources: Mapping[str, str] | None = None) -> str:
+    """Section 1: how the stem fails, from the row's ``failure_model``.
+
+    A ``uniform`` row: the stem as a beam, its pure failure moments, the Δ/Θ limits and the
+    wrench of eq. (9).  An ``abscission`` row: :func:`joint_task_text`.  ``sources``: column ->
+    its ``_src`` (default: the crop table's row of the same name when it holds these values).
+    """
+    if plan.params.failure_model == "abscission":
+        return joint_task_text(plan, sources)
+    return _beam_task_text(plan)
+
+
+def _beam_task_text(plan: HarvestPlan) -> str:
+    """Section 1 of a uniform row: the stem as a beam (§III) and eq. (9) as printed."""
     p = plan.params
     w = plan.task.failure
     sec = p.section()
@@ -513,6 +531,131 @@ def task_text(plan: HarvestPlan) -> str:
         text.append(
             f"**No wrench fails the stem within Δ and Θ.** The task {plan.task.relaxation}; "
             f"the rest of this report uses the relaxed task M_b = {r.M_b:.4g} N·m, M_t = {r.M_t:.4g} N·m ({r.mode})."
+        )
+    return "\n".join(text)
+
+
+_JOINT_PARAMETERS = (  # (symbol, column, JOINT field, SI -> unit, unit, calibration name)
+    ("a", "abscission_radius_mm", "radius", 1e3, "mm", "radius"),
+    ("σ_t", "abscission_tensile_MPa", "tensile_strength", 1e-6, "MPa", "tensile_strength"),
+    ("τ_s", "abscission_shear_MPa", "shear_strength", 1e-6, "MPa", "shear_strength"),
+)
+
+
+def _table_sources(p: CropParameters) -> dict[str, str]:
+    """The ``_src`` of the crop table's row named as ``p``, when that row holds p's joint (else {})."""
+    try:
+        records = read_crop_table()
+    except (OSError, ValueError):  # a report of a row that is not in any table
+        return {}
+    for rec in records:
+        if rec.name != p.crop_name:
+            continue
+        try:
+            q = rec.validate()
+        except ValueError:
+            return {}
+        same = q.abscission_joint() == p.abscission_joint()
+        return dict(rec.sources) if same else {}
+    return {}
+
+
+def joint_task_text(plan: HarvestPlan, sources: Mapping[str, str] | None = None) -> str:
+    """Section 1 of an abscission row: the joint's criterion, its parameters, its failure loads.
+
+    The criterion of :mod:`fracgrasp.mechanics.abscission`; the joint's radius and strengths
+    with the calibration's 95 % intervals
+    (:func:`fracgrasp.harvest.sensitivity.joint_calibration`) and each column's source; its
+    pure pull, twist and bend as :func:`fracgrasp.crop.detachment.detachment_load` gives them;
+    and every strategy's failure load on the joint (eq. 9 with the pull, the least hand force;
+    :func:`fracgrasp.crop.detachment.strategy_loads`, the loads the plan scores), ending with the
+    joint's eq. (9) (``bend_and_twist``), the wrench :func:`at_a_glance` states.
+    """
+    p = plan.params
+    joint = p.abscission_joint()
+    if joint is None:
+        raise ValueError(f"crop {p.crop_name!r} has failure_model 'abscission' but no joint")
+    src = dict(sources) if sources is not None else _table_sources(p)
+    sec = p.section()
+    fit = joint_calibration(p)
+    l_b, l_t = crop_levers(p)
+    text = [
+        f"Stem: {p.stem_profile}, virtual cylinder radius c = {sec.c * 1e3:.3g} mm, "
+        f"length l = {p.stem_length * 1e3:.3g} mm; {p.behaviour}, E = {p.youngs_modulus / 1e6:.4g} MPa: "
+        "its stiffness (eq. 7-8) turns Δ and Θ into the moments allowed; it does not fail as a beam.",
+        "",
+        f"**Failure model: {ABSCISSION_MODEL}** (`failure_model = abscission`). The fruit comes "
+        "off at its abscission layer when the quadratic stress criterion "
+        "(⟨σ⟩/σ_t)² + (τ/τ_s)² ≥ 1 holds at the joint's outer fibre, σ = F/(π a²) + 4 M_b/(π a³), "
+        "τ = 2 M_t/(π a³) (⟨σ⟩ = max(σ, 0): compression does not open it).",
+        "",
+        "| joint | value | 95 % interval | source |",
+        "|---|---|---|---|",
+    ]
+    for symbol, col, attr, k, unit, name in _JOINT_PARAMETERS:
+        value = getattr(joint, attr) * k
+        if fit is not None:
+            lo, hi = fit.interval(name)
+            interval = f"{lo * k:.3g}-{hi * k:.3g} {unit}"
+        else:
+            interval = "none"
+        where = src.get(col, "given")
+        text.append(f"| {symbol} ({col}) | {value:.4g} {unit} | {interval} | {where} |")
+    text.append("")
+    if fit is not None:
+        fitted = ", ".join(o.label for o in fit.observations)
+        priors = "; ".join(
+            f"{pr.label} ({src.get('stem_radius_mm', pr.source) if pr.source == 'given' else pr.source})"
+            for pr in fit.priors
+        )
+        text.append(
+            "Intervals: the calibration's 95 % profile-likelihood intervals "
+            f"(fracgrasp.crop.calibration), fitted to {fitted}; priors: {priors}."
+        )
+    else:
+        text.append(
+            "Intervals: none; no calibration describes these values (no measured detachment load "
+            f"of {p.crop_name!r}, or values outside the fit's 95 % intervals)."
+        )
+    pull, twist, bend = (detachment_load(p, s) for s in ("pull", "twist", "bend"))
+    text += [
+        "",
+        f"Pure loads (detachment_load): pull F = {pull.value:.4g} N ({pull.formula}); "
+        f"twist M_t = {twist.value:.4g} N·m ({twist.formula}); "
+        f"bend M_b = {bend.value * l_b:.4g} N·m, a sideways force F_b = {bend.value:.4g} N at "
+        f"l_b = {l_b * 1e3:.3g} mm ({bend.formula}).",
+    ]
+    loads = strategy_loads(p)
+    w = loads["bend_and_twist"]
+    text += [
+        f"The motion limits allow M_b ≤ {w.M_b_max:.4g} N·m (Δ) and M_t ≤ {w.M_t_max:.4g} N·m (Θ).",
+        "",
+        "Failure loads of the strategies on the joint (eq. 9 with the pull: the least hand force "
+        f"‖(F, M_b/l_b, M_t/l_t)‖, l_b = {l_b * 1e3:.3g} mm, l_t = {l_t * 1e3:.3g} mm):",
+        "",
+        "| strategy | failure load | hand force | within Δ and Θ |",
+        "|---|---|---|---|",
+    ]
+    for name, f in loads.items():
+        if f.feasible:
+            text.append(f"| {name} | {load_words(f.wrench)} | {f.objective:.3g} N | yes |")
+        else:
+            text.append(f"| {name} | none | n/a | no: {f.reason} |")
+    text.append("")
+    if w.feasible:
+        text.append(
+            f"**Failure wrench (eq. 9 on the joint): M_b = {w.M_b:.4g} N·m, M_t = {w.M_t:.4g} N·m "
+            f"({w.mode})**"
+            + (
+                f", on the {' and '.join(w.active_limits)} limit."
+                if w.active_limits
+                else ", inside both limits."
+            )
+        )
+    else:
+        text.append(
+            f"**No bend and twist fails the joint within Δ and Θ** ({w.reason}); the plan scores "
+            "the strategies above that do."
         )
     return "\n".join(text)
 
