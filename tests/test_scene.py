@@ -29,7 +29,7 @@ def _scene(**extra):
 def _equator_map(sc_obj, friction=0.5):
     """One body site at the equator, azimuth 0, roll 0: closing axis = world x, approach = +y."""
     site = FRUIT.body_sites(1, max_elevation_rad=0.0)
-    failure = fp.scene_failure(sc_obj, M)
+    failure = fp.scene_failure(sc_obj, M, "paper")
     return fg.quality_map(site, friction, failure.tasks, 20.0), failure
 
 
@@ -55,7 +55,7 @@ def test_clearance_to_a_neighbour_is_the_gap_to_the_finger_face():
 
 def test_far_neighbour_changes_nothing():
     base = sc.load_scene("truss_neighbours", FRUIT)
-    failure = fp.scene_failure(base, M)
+    failure = fp.scene_failure(base, M, "paper")
     qm = fg.quality_map(FRUIT.sites(2, 3), 0.5, failure.tasks, 20.0, [0.0, 1.0], [0.0, 0.8, 1.6])
     f0 = co.check_candidates(base, qm, "crs", failure.motions)
     far = sc.Shape("far", "neighbour", "sphere", (0.03,), np.eye(3), np.array([2.0, 2.0, 2.0]))
@@ -91,7 +91,7 @@ def test_truss_gravity_and_lever_arms_at_O2():
     expected_mx = -9.81 * (m0 * 0.05 + m1 * 0.15)
     Mg = s.gravity_moment()
     assert np.allclose(Mg, [expected_mx, 0, 0], rtol=1e-12, atol=1e-15)
-    failure = fp.scene_failure(s, M)
+    failure = fp.scene_failure(s, M, "paper")
     # the peduncle's section, not the pedicel's: modified-Mohr pure bending S_u pi c^3 / 4
     assert math.isclose(
         failure.task.failure.pure_bending_moment, 30e6 * math.pi * 0.003**3 / 4, rel_tol=1e-9
@@ -112,7 +112,7 @@ def test_truss_gravity_and_lever_arms_at_O2():
 def test_truss_motion_carries_the_truss_so_only_fixed_parts_can_collide():
     s = sc.load_scene("truss_harvest", FRUIT)
     assert set(s.moving_roles()) >= {"peduncle", "truss_fruit", "target_fruit"}
-    failure = fp.scene_failure(s, M)
+    failure = fp.scene_failure(s, M, "paper")
     qm, grasped, _ = fp.scene_map(s, failure, 0.5, 20.0, 4, 4)
     f = co.check_candidates(s, qm, "crs", failure.motions, grasped=grasped)
     for r in f.reasons.ravel():
@@ -167,7 +167,7 @@ def test_hidden_style_blocking_neighbour_moves_the_recommendation():
     from fracgrasp.robots.grippers import gripper_geometry
 
     empty = _scene()
-    failure = fp.scene_failure(empty, M)
+    failure = fp.scene_failure(empty, M, "paper")
     az = np.linspace(0, math.pi, 4, endpoint=False)
     rolls = np.linspace(0, math.pi, 6, endpoint=False)
     qm = fg.quality_map(FRUIT.sites(2, 4), 0.5, failure.tasks, 20.0, az, rolls)
@@ -199,7 +199,7 @@ def test_hidden_style_blocking_neighbour_moves_the_recommendation():
 def test_a_fruit_wider_than_the_stroke_is_removed_with_the_reason():
     big = fg.Fruit(0.041, 0.0015, 0.010)  # 82 mm + 2 x 5 mm clearance > the 2F-85's 85 mm stroke
     s = sc.scene_from_dict({"name": "big"}, big)
-    failure = fp.scene_failure(s, M)
+    failure = fp.scene_failure(s, M, "paper")
     qm = fg.quality_map(big.body_sites(1, 0.0) + big.stem_sites(1), 0.5, failure.tasks, 20.0)
     f = co.check_candidates(s, qm, "robotiq_2f85", failure.motions)
     assert not f.ok[0].any() and "exceeds the stroke 85 mm" in f.reasons[0, 0, 0, 0]

@@ -26,7 +26,7 @@ from fracgrasp.scene import uncertainty as un
 P = crops.validate_parameters({})
 M = models.crop_models(P)
 ISOLATED = sc.scene_from_dict({"name": "isolated"}, M.fruit)
-FAIL = fp.scene_failure(ISOLATED, M)
+FAIL = fp.scene_failure(ISOLATED, M, "paper")
 FRICTION = M.friction.model
 ROLLS = np.linspace(0, math.pi, 3, endpoint=False)
 
@@ -89,7 +89,7 @@ def test_batched_equals_per_sample_on_a_truss_and_a_flat_grasp_set(monkeypatch):
     line with O: its moments span a plane, the ray shooting gives NaN, the engine decides."""
     scene = sc.load_scene("truss_harvest", M.fruit)
     mt = models.crop_models(crops.validate_parameters({"max_bend_deg": 60, "max_twist_deg": 90}))
-    failure = fp.scene_failure(scene, mt)
+    failure = fp.scene_failure(scene, mt, "paper")
     sites, _, _ = fp.truss_sites(scene, 1, 2, [0.0, 1.0])
     qm = fg.quality_map(sites, FRICTION, failure.tasks, 20.0, [0.0], [0.0, 1.5])
     u = un.Uncertainty(friction_cv=0.1, strength_cv=0.1, fruit_size_cv=0.1)

@@ -18,7 +18,7 @@ P = crops.validate_parameters({})
 M = models.crop_models(P)
 FRUIT = M.fruit
 ISOLATED = sc.scene_from_dict({"name": "isolated"}, FRUIT)
-FAIL = fp.scene_failure(ISOLATED, M)
+FAIL = fp.scene_failure(ISOLATED, M, "paper")
 FRICTION = M.friction.model
 NOMINAL = (FRICTION.mxx, FRICTION.mxy, FRICTION.myy)
 
@@ -304,7 +304,7 @@ M_TRUSS = models.crop_models(P_TRUSS)
 
 
 def _truss_map(n_ped=1, n_body=2, az=(0.0, 1.0)):
-    failure = fp.scene_failure(TRUSS, M_TRUSS)
+    failure = fp.scene_failure(TRUSS, M_TRUSS, "paper")
     assert failure.task.feasible
     sites, _, _ = fp.truss_sites(TRUSS, n_ped, n_body, list(az))
     return fg.quality_map(sites, FRICTION, failure.tasks, 20.0, [0.0], [0.0, 1.5]), failure

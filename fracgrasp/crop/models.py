@@ -21,8 +21,11 @@ from ..friction.anisotropic import AnisotropicFriction, ConvexityReport
 from ..friction.identification import FrictionFit, fit_friction_table
 from ..friction.riglogs import load_rig_logs, sliding_table
 from ..grasping.planner import Fruit
+from ..mechanics.axial import LIMIT_NAMES, FailureLoad, failure_load
 from ..mechanics.failure import FailureWrench, failure_wrench
+from ..mechanics.stiffness import motion_box
 from ..robots.grippers import GripperSpec, load_gripper
+from .detachment import crop_levers, joint_failure_load, strategy_loads
 from .parameters import CropParameters
 
 __all__ = [
@@ -38,6 +41,11 @@ __all__ = [
     "fingertip_torsion",
     "SOFT_FINGER_MAP_METHOD",
     "strategy_tasks",
+    "StrategyTask",
+    "TASK_STRATEGY_SETS",
+    "scored_strategy_tasks",
+    "strategy_wrench",
+    "strategy_load",
     "excluded_strategies",
     "fruit_model",
     "within_limit",
@@ -257,6 +265,142 @@ def strategy_tasks(task: TaskResult) -> dict[str, np.ndarray]:
     if w.mode == "combined" or not tasks:
         tasks["bend+twist"] = np.asarray(w.wrench, dtype=float)
     return tasks
+
+
+_PAPER_TASKS = ("bend", "twist", "bend+twist")
+_PULL_TASKS = ("pull", "twist_and_pull", "bend_and_pull", "bend_twist_and_pull")
+_JOINT_KEYS = {"bend": "bend", "twist": "twist", "bend+twist": "bend_and_twist"}
+"""The :func:`fracgrasp.crop.detachment.strategy_loads` key of each paper strategy (abscission rows)."""
+
+TASK_STRATEGY_SETS = {"all": _PAPER_TASKS + _PULL_TASKS, "paper": _PAPER_TASKS}
+"""The strategies of each set (as :data:`fracgrasp.harvest.strategies.STRATEGY_SETS`)."""
+
+_MOMENT, _AXIAL = "moment", "axial_moment"
+
+
+@dataclass(frozen=True, eq=False)
+class StrategyTask:
+    """One strategy's failure task at O, in the stem's axes, and the rows a map prescribes for it.
+
+    Attributes
+    ----------
+    wrench : ndarray (6,)
+        ``[0, 0, -F, M_b, 0, M_t]`` (N, N m) in the frame of :class:`fracgrasp.Fruit` (the stem
+        along z, the fruit below O): a pull on the fruit is ``-F e_z``.
+    components : str
+        ``'moment'`` (no pull) or ``'axial_moment'`` (a pull: its force row prescribed too;
+        :data:`fracgrasp.grasping.planner.AXIAL_COMPONENTS`).
+    feasible : bool
+        Whether its loads fail the stem within Δ and Θ (False: a relaxed task, scored as the plan
+        scores it, that no Monte Carlo sample counts as a success).
+    """
+
+    wrench: np.ndarray
+    components: str
+    feasible: bool
+
+
+def scored_strategy_tasks(
+    p: CropParameters, task: TaskResult, strategies: str = "all"
+) -> dict[str, StrategyTask]:
+    """The strategies of ``TASK_STRATEGY_SETS[strategies]`` that have a task of their own, in order.
+
+    The same choice as the scored entries of
+    :func:`fracgrasp.harvest.strategies.strategy_candidates` (which the scene floor may not
+    import; ``tests/test_scene_strategies.py`` checks that both agree on every row of the crop
+    table), following the row's ``failure_model``:
+
+    * the paper's ``bend``, ``twist``, ``bend+twist``: on a ``uniform`` row :func:`strategy_tasks`
+      of ``task`` (eq. 9 as printed; when infeasible only the relaxed optimum, not feasible); on
+      an ``abscission`` row the joint's ``bend``, ``twist`` and ``bend_and_twist`` of
+      :func:`fracgrasp.crop.detachment.strategy_loads` whose optimum uses all of their loads (when
+      none of the three fits within Δ and Θ, the pure bend and twist, not feasible);
+    * ``pull``, ``twist_and_pull``, ``bend_and_pull``, ``bend_twist_and_pull`` (``strategies='all'``):
+      feasible with an optimum that uses all of their loads, ``'axial_moment'``; on a uniform row
+      a pull strategy whose optimum has no pull but bends and twists (the lever-weighted eq. 9)
+      is scored as its own ``'moment'`` task.
+    """
+    if strategies not in TASK_STRATEGY_SETS:
+        raise ValueError(
+            f"strategies must be one of {tuple(TASK_STRATEGY_SETS)}, got {strategies!r}"
+        )
+    joint = p.failure_model == "abscission"
+    loads = strategy_loads(p) if joint or strategies == "all" else {}
+    out: dict[str, StrategyTask] = {}
+    if not joint:
+        for name, beam in strategy_tasks(task).items():
+            out[name] = StrategyTask(np.asarray(beam, dtype=float), _MOMENT, task.feasible)
+    elif not any(loads[k].feasible for k in _JOINT_KEYS.values()):
+        for name in ("bend", "twist"):
+            w = loads[name]
+            wrench = np.zeros(6)
+            wrench[3 if name == "bend" else 5] = (
+                w.pure_bending_moment if name == "bend" else w.pure_torsion_moment
+            )
+            out[name] = StrategyTask(wrench, _MOMENT, False)
+    else:
+        for name, key in _JOINT_KEYS.items():
+            w = loads[key]
+            if w.feasible and w.mode == key:
+                out[name] = StrategyTask(np.asarray(w.wrench, dtype=float), _MOMENT, True)
+    if strategies == "paper":
+        return out
+    for name in _PULL_TASKS:
+        w = loads[name]
+        if not w.feasible:
+            continue
+        if w.mode == name:
+            out[name] = StrategyTask(np.asarray(w.wrench, dtype=float), _AXIAL, True)
+        elif w.mode == "bend_and_twist" and not joint:
+            out[name] = StrategyTask(np.asarray(w.wrench, dtype=float), _MOMENT, True)
+    return out
+
+
+def strategy_wrench(
+    p: CropParameters, name: str, components: str, task: TaskResult | None = None, loads=None
+) -> np.ndarray | None:
+    """The failure wrench (stem axes, as :class:`StrategyTask`) of strategy ``name`` on row ``p``
+    when it fails the stem within Δ and Θ, else None: a Monte Carlo sample's task.
+
+    ``task`` (:func:`failure_task`) and ``loads`` (:func:`fracgrasp.crop.detachment.strategy_loads`)
+    of ``p`` are computed when None.  The paper's strategies on a uniform row are
+    :func:`strategy_tasks` of a feasible ``task`` (a ``bend+twist`` whose optimum has turned into a
+    pure load is absent, as before); every other strategy is its load's optimum when feasible,
+    whatever loads it uses (a ``twist_and_pull`` that a sample fails by a straight pull is that
+    pull).  A wrench with a pull on a ``'moment'`` task is None: the map's grasp prescribes no
+    force along the stem, so it is not counted as failing the stem.
+    """
+    if name in _PAPER_TASKS and p.failure_model != "abscission":
+        task = failure_task(p) if task is None else task
+        if not task.feasible:
+            return None
+        got = strategy_tasks(task).get(name)
+        return None if got is None else np.asarray(got, dtype=float)
+    key = _JOINT_KEYS.get(name, name)
+    if name not in TASK_STRATEGY_SETS["all"]:
+        raise ValueError(f"no strategy {name!r}; the strategies are {TASK_STRATEGY_SETS['all']}")
+    w = strategy_load(p, key) if loads is None else loads[key]
+    if not w.feasible:
+        return None
+    wrench = np.asarray(w.wrench, dtype=float)
+    if components == _MOMENT and wrench[2] != 0.0:
+        return None
+    return wrench
+
+
+def strategy_load(p: CropParameters, key: str) -> FailureLoad:
+    """``strategy_loads(p)[key]`` (:func:`fracgrasp.crop.detachment.strategy_loads`) alone: one
+    strategy's load on the row's stem model, for a Monte Carlo sample that needs one (the
+    combined strategies cost ~10 ms each; all seven ~25 ms)."""
+    material, section, limits = p.material(), p.section(), p.motion_limits()
+    if p.failure_model == "abscission":
+        joint = p.abscission_joint()
+        if joint is None:
+            return strategy_loads(p)[key]  # its error names the missing columns
+        full = {k: math.inf if limits.get(k) is None else float(limits[k]) for k in LIMIT_NAMES}
+        box = motion_box(material, section, p.stem_length, full, "virtual")
+        return joint_failure_load(joint, key, box, p)
+    return failure_load(material, section, p.stem_length, key, limits=limits, levers=crop_levers(p))
 
 
 def excluded_strategies(task: TaskResult) -> dict[str, str]:

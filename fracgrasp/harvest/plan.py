@@ -51,7 +51,7 @@ from ..grasping.wrench_space import GraspWrenchSpace, grasp_wrench_space
 from ..robots.arm import ArmCheck, ArmFeasibility, arm_feasibility
 from ..robots.grippers import gripper_robot
 from ..robots.models import grasp_frame_from_contacts, load_robot
-from .scene_plan import ScenePlan, plan_in_scene
+from .scene_plan import ScenePlan, plan_strategy_in_scene
 from .sensitivity import SensitivityOptions, flip_warnings, plan_sensitivity
 from .strategies import (
     PAPER_LOADS,
@@ -342,7 +342,8 @@ def plan_harvest(
     task, friction, fruit, gripper and finger limit, which every step below is handed, so
     ``plan_harvest(crop_models(p))`` plans row ``p``.  ``arm=False`` skips the inverse
     kinematics (the explorer's live redraws).  ``scene=True`` also plans the crop in its scene
-    with P(success) (:func:`fracgrasp.harvest.scene_plan.plan_in_scene`); with ``arm=False``
+    with P(success) of the recommended strategy (:func:`fracgrasp.harvest.scene_plan.plan_strategy_in_scene`,
+    the same ``strategies``); with ``arm=False``
     it is skipped.  ``strategies``: ``'all'`` scores bend, twist, eq. (9)'s combination and the
     pulls (:mod:`fracgrasp.harvest.strategies`), ``'paper'`` only the paper's three.
     ``sensitivity``: None or False (not computed), True (the default
@@ -374,7 +375,7 @@ def plan_harvest(
     scene_result = None
     if arm and scene:  # the scene, its filters and the Monte Carlo
         try:
-            scene_result = plan_in_scene(m, p.scene)
+            scene_result = plan_strategy_in_scene(m, rec.strategy, p.scene, None, strategies)
         except Exception as exc:  # one section of the report; say why it is missing
             unavailable["scene"] = f"{type(exc).__name__}: {exc}"
     sens = None

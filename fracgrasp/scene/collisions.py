@@ -23,8 +23,7 @@ import numpy as np
 from ..grasping.planner import Recommendation
 from ..robots.arm import ArmCheck, arm_feasibility, candidate_grasp_pose
 from ..robots.grippers import gripper_geometry, load_gripper
-from ..robots.models import rotation_about_point
-from .failure_point import grasped_parts
+from .failure_point import grasped_parts, motion_points, motion_step, motion_words
 from .plant import Scene
 
 __all__ = [
@@ -158,11 +157,11 @@ def _scene_motion_reasons(scene: Scene, motions: dict, n_steps: int) -> dict:
     moving = scene.shapes_with(scene.moving_roles())
     fixed = [s for s in scene.shapes if s not in moving]
     out = {}
-    for name, (axis, angle, _) in motions.items():
+    for name, motion in motions.items():
         out[name] = ""
         rest = {}
-        for k, a in enumerate(np.linspace(0.0, angle, n_steps + 1)):
-            M = rotation_about_point(axis, a, scene.origin)
+        for k, (a, f) in enumerate(motion_points(motion, n_steps)):
+            M = motion_step(motion, a, f, scene.origin)
             for mv in moving:
                 pm = M * mv.placement()
                 for fx in fixed:
@@ -180,7 +179,7 @@ def _scene_motion_reasons(scene: Scene, motions: dict, n_steps: int) -> dict:
                         )
                     elif d < 0 and rest[(mv.name, fx.name)] > 0:
                         out[name] = (
-                            f"{name} motion at {math.degrees(a):.0f} deg: {mv.name} hits {fx.name}"
+                            f"{name} motion at {motion_words(motion, a, f)}: {mv.name} hits {fx.name}"
                         )
                         break
                 if out[name]:
@@ -245,7 +244,8 @@ def check_candidates(
         In the frame at the scene's failure point (O, or O₂ for a truss).
     gripper : str, Path or GripperSpec
     motions : dict task name -> (axis, angle, limit)
-        :func:`scene_motions`; every task of the map needs one.
+        :func:`scene_motions`; every task of the map needs one (a pull's stretch, the
+        :attr:`~fracgrasp.scene.failure_point.FailureMotion.shift`, is followed too).
     grasped : sequence of str, optional
         Scene shape each site grasps (default from the site's part: stem -> the
         target pedicel, body -> the target fruit); :func:`truss_sites` returns it.
@@ -273,12 +273,12 @@ def check_candidates(
         "reasons": np.full(shape + (len(names),), "", dtype=object),
         "dmin": np.full(shape, np.inf),
         "scene": _scene_motion_reasons(scene, motions, n_steps),
-        "steps": {
+        "steps": {  # (where, in words; the motion there): a rotation, and a pull's stretch
             n: [
-                (a, rotation_about_point(ax, a, scene.origin))
-                for a in np.linspace(0, ang, n_steps + 1)[1:]
+                (motion_words(mo, a, f), motion_step(mo, a, f, scene.origin))
+                for a, f in motion_points(mo, n_steps)[1:]
             ]
-            for n, (ax, ang, _) in motions.items()
+            for n, mo in motions.items()
         },
         "shift": pin.SE3(np.eye(3), np.asarray(scene.origin, float)),
         "names": names,
@@ -332,9 +332,7 @@ def _check_site(w: _World, qmap, i: int, out: dict) -> None:
                     d, (g, s) = w.closest(pose, M)
                     if d < c:
                         ok[i, j, k, t] = False
-                        reasons[i, j, k, t] = (
-                            f"{name} motion at {math.degrees(a):.0f} deg: {g} {d * 1e3:.1f} mm from {s}"
-                        )
+                        reasons[i, j, k, t] = f"{name} motion at {a}: {g} {d * 1e3:.1f} mm from {s}"
                         break
 
 

@@ -1,12 +1,17 @@
 """The failure point of a scene, O (one fruit) or O₂ (the whole truss, Fig. 4): sites, tasks, motions.
 
-Eq. (9) is solved for the section at the failure point (the target's pedicel, or the
-peduncle for a truss), its wrenches are turned onto the scene's axes with the weight
-of what moves taken off (:func:`scene_tasks`), the failure motion of each task is
-the rotation about that point by the bend or twist angle at failure
-(:func:`scene_motions`), and the candidates are the crop's stem and body sites or,
-for a truss, the peduncle and every fruit of it (:func:`truss_sites`), their lever
-arms measured from O₂ (``r_{O2,i}`` of Fig. 4).
+The failure tasks are the crop row's strategies, every one the harvest plan scores
+(:func:`fracgrasp.crop.models.scored_strategy_tasks`: the paper's bend, twist and eq. (9), and
+with ``strategies='all'`` the pulls), following the row's ``failure_model`` (the uniform beam,
+or the abscission joint at the pedicel), each solved for the section at the failure point (the
+target's pedicel, or the peduncle for a truss, a uniform beam of the row's material).  Their
+wrenches are turned onto the scene's axes with the weight of what moves taken off
+(:func:`scene_tasks`): the moments onto the bending and twisting axes, a pull's force onto the
+stem's axis (:func:`axial_axis`).  The failure motion of each task
+(:func:`scene_motions`) is the rotation about that point by the bend or twist angle at failure,
+and for a pull the stem's stretch along its axis (:class:`FailureMotion`).  The candidates are
+the crop's stem and body sites or, for a truss, the peduncle and every fruit of it
+(:func:`truss_sites`), their lever arms measured from O₂ (``r_{O2,i}`` of Fig. 4).
 """
 
 from __future__ import annotations
@@ -17,21 +22,45 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..crop.models import CropModels, TaskResult, failure_task, strategy_tasks
+from ..crop.models import (
+    CropModels,
+    StrategyTask,
+    TaskResult,
+    failure_task,
+    scored_strategy_tasks,
+    strategy_wrench,
+)
 from ..crop.parameters import CropParameters
-from ..grasping.planner import MAX_BODY_ELEVATION, Fruit, GraspSite, MapOptions, quality_map
+from ..grasping.planner import (
+    AXIAL_COMPONENTS,
+    MAX_BODY_ELEVATION,
+    Fruit,
+    GraspSite,
+    MapOptions,
+    QualityMap,
+    quality_map,
+)
 from ..mechanics.stiffness import bend_angle, twist_angle
+from ..robots.models import rotation_about_point
 from .plant import Scene
 
 __all__ = [
     "SceneFailure",
+    "FailureMotion",
     "truss_sites",
     "scaled_truss_sites",
     "grasped_parts",
+    "axial_axis",
+    "scene_weight",
     "scene_tasks",
     "scene_motions",
+    "motion_points",
+    "motion_step",
+    "motion_words",
+    "failure_section",
     "scene_failure",
     "row_failure",
+    "sample_tasks",
     "scene_map",
 ]
 
@@ -145,40 +174,142 @@ def _axes(scene: Scene, gravity: np.ndarray):
     return b, t
 
 
-def scene_tasks(scene: Scene, strategies: dict) -> dict:
+def axial_axis(scene: Scene) -> np.ndarray:
+    """The stem's axis at the failure point along which a map prescribes a pull's force row (scene axes).
+
+    It points from the parts that come off toward the failure point, as z does in the frame of
+    :class:`fracgrasp.Fruit` (the fruit below O): ``+z`` at a pedicel, ``-d`` at a peduncle
+    (``d`` from O₂ along it, the truss beyond).  A pull on the fruit is ``-F`` along it, and its
+    stretch moves what comes off that way.
+    """
+    if scene.failure_point == "pedicel":
+        return np.array([0.0, 0.0, 1.0])
+    assert scene.peduncle_axis is not None  # failure at the peduncle: the scene has one (Scene)
+    return -np.asarray(scene.peduncle_axis, dtype=float)
+
+
+def scene_weight(scene: Scene, g: float = 9.81) -> np.ndarray:
+    """Weight of the fruits that move with the grasp, N (scene axes; as :meth:`Scene.gravity_moment` weighs them)."""
+    W = np.zeros(3)
+    for s in scene.shapes_with(scene.moving_roles()):
+        if s.role in ("target_fruit", "truss_fruit"):
+            a = s.size if s.kind == "ellipsoid" else (s.size[0],) * 3
+            W[2] -= scene.fruit_density * 4.0 / 3.0 * math.pi * a[0] * a[1] * a[2] * g
+    return W
+
+
+def scene_tasks(scene: Scene, strategies: dict, components: dict | None = None) -> dict:
     """The failure tasks at the scene's failure point, the truss's weight taken off (N, N·m).
 
-    ``strategies`` are eq. (9) wrenches ``[0, 0, 0, M_b, 0, M_t]`` in the beam's own
-    axes (:func:`fracgrasp.crop.models.strategy_tasks`): bending about x, twisting about
-    the beam.  They are turned onto the scene's bending axis ``b`` and beam axis
-    ``t`` (x and z for the pedicel; for the peduncle ``t`` along it and ``b``
-    horizontal across it, signed so that the truss's weight helps) and the moment of
-    the weight of the parts that move about the failure point, ``M_g``
-    (:meth:`Scene.gravity_moment`), is subtracted: the gripper supplies
-    ``M_b b + M_t t - M_g`` so that the moment at O or O₂ reaches the failure one.
+    ``strategies`` are failure wrenches ``[0, 0, -F, M_b, 0, M_t]`` in the beam's own axes
+    (:class:`fracgrasp.crop.models.StrategyTask`): bending about x, twisting about the beam, a
+    pull along -z.  The moments are turned onto the scene's bending axis ``b`` and beam axis
+    ``t`` (x and z for the pedicel; for the peduncle ``t`` along it and ``b`` horizontal across
+    it, signed so that the truss's weight helps) and the moment of the weight of the parts that
+    move about the failure point, ``M_g`` (:meth:`Scene.gravity_moment`), is subtracted: the
+    gripper supplies ``M_b b + M_t t - M_g`` so that the moment at O or O₂ reaches the failure
+    one.  A task whose ``components`` (name -> rows; default ``'moment'``) prescribe the axial
+    force has its force row too: along the stem's axis ``a`` (:func:`axial_axis`) the gripper
+    supplies ``(-F - a . W) a``, the weight ``W`` of what moves (:func:`scene_weight`: a fruit
+    hanging below O pulls its pedicel with its weight) taken off as its moment is.  A moment
+    task keeps zero force rows (the force is left to the support, as before).
     """
     Mg = scene.gravity_moment()
     b, t = _axes(scene, Mg)
+    comps = components or {}
+    a, W = axial_axis(scene), scene_weight(scene)
     out = {}
     for name, w in strategies.items():
         w = np.asarray(w, dtype=float)
-        out[name] = np.concatenate([np.zeros(3), w[3] * b + w[5] * t - Mg])
+        force = np.zeros(3)
+        if comps.get(name, "moment") == AXIAL_COMPONENTS:
+            force = (w[2] - float(a @ W)) * a
+        out[name] = np.concatenate([force, w[3] * b + w[5] * t - Mg])
     return out
+
+
+class FailureMotion(tuple):
+    """The failure motion of a task: ``(axis, angle, limit)`` of its rotation about the failure
+    point, with :attr:`shift`, the stem's stretch (m, scene axes) when it pulls.
+
+    It unpacks as the three-tuple the arm check takes (:func:`fracgrasp.robots.arm.arm_feasibility`
+    follows the rotation only); the collision filter follows both (:func:`motion_step`).
+    """
+
+    shift: np.ndarray
+
+    def __new__(cls, axis, angle: float, limit: float, shift=None):
+        self = super().__new__(cls, (axis, angle, limit))
+        self.shift = np.zeros(3) if shift is None else np.asarray(shift, dtype=float)
+        return self
+
+    @property
+    def axis(self) -> np.ndarray:
+        return self[0]
+
+    @property
+    def angle(self) -> float:
+        return self[1]
+
+    @property
+    def limit(self) -> float:
+        return self[2]
+
+
+def _shift_of(motion) -> np.ndarray:
+    return np.asarray(getattr(motion, "shift", np.zeros(3)), dtype=float)
+
+
+def motion_points(motion, n_steps: int) -> list[tuple[float, float]]:
+    """``n_steps + 1`` points ``(angle, fraction)`` along ``motion`` from its start: the angles of
+    ``np.linspace(0, angle, n_steps + 1)`` (as the filter always took them) and the fractions of
+    its shift."""
+    angles = np.linspace(0.0, motion[1], n_steps + 1)
+    fractions = np.linspace(0.0, 1.0, n_steps + 1)
+    return [(float(a), float(f)) for a, f in zip(angles, fractions, strict=True)]
+
+
+def motion_step(motion, angle: float, fraction: float, origin):
+    """The rigid motion (``pinocchio.SE3``) of ``motion`` at ``angle`` (rad) of its rotation about
+    ``origin`` and ``fraction`` of its shift: the rotation, then the stretch's translation (a
+    motion without shift is the rotation of :func:`fracgrasp.robots.models.rotation_about_point`
+    alone)."""
+    M = rotation_about_point(motion[0], angle, origin)
+    shift = _shift_of(motion)
+    if not shift.any():
+        return M
+    import pinocchio as pin
+
+    return pin.SE3(np.eye(3), float(fraction) * shift) * M
+
+
+def motion_words(motion, angle: float, fraction: float) -> str:
+    """Where along ``motion`` a step is, in words: ``'12 deg'``, ``'0.42 mm'`` or both."""
+    shift = float(np.linalg.norm(_shift_of(motion))) * float(fraction)
+    if not _shift_of(motion).any():
+        return f"{math.degrees(angle):.0f} deg"
+    if motion[1] == 0:
+        return f"{shift * 1e3:.2f} mm"
+    return f"{math.degrees(angle):.0f} deg, {shift * 1e3:.2f} mm"
 
 
 def scene_motions(
     scene: Scene, strategies: dict, material, section, length: float, limits: dict
 ) -> dict:
-    """Failure motion of each strategy: ``(axis, angle, limit)`` of the rotation about the failure point.
+    """Failure motion of each strategy (:class:`FailureMotion`): rotation about the failure point, stretch.
 
     The angles are the bend angle ``M_b l / (E I)`` and twist ``M_t l / (R J)`` at the
     failure moments (eq. 7-8, :func:`fracgrasp.mechanics.stiffness.bend_angle`, :func:`fracgrasp.mechanics.stiffness.twist_angle`);
     a combined task turns about ``angle_b b + angle_t t`` (its limit is that angle: eq. 9
     keeps each component within Δ and Θ).  ``limits`` has ``max_bend_angle`` and
-    ``max_twist`` (rad).
+    ``max_twist`` (rad).  A task with a pull ``F`` (``w[2] = -F``) also moves what comes off
+    along the stem by its stretch ``F l / (E A)`` (A of the virtual cylinder, as
+    :func:`fracgrasp.crop.detachment.strategy_loads` gives it), along ``-a`` (:func:`axial_axis`);
+    a straight pull turns nothing (angle 0 about ``t``, its limit the bend's, never reached).
     """
 
     b, t = _axes(scene, scene.gravity_moment())
+    a = axial_axis(scene)
     out = {}
     for name, w in strategies.items():
         ab = float(bend_angle(w[3], material, section, length)) if w[3] else 0.0
@@ -189,26 +320,39 @@ def scene_motions(
         lim_t = limits.get("max_twist") or math.inf
         # a combined task: eq. (9) already keeps each component within its limit
         limit = lim_b if at == 0 else lim_t if ab == 0 else angle
-        out[name] = (v / angle if angle > 0 else t, angle, limit)
+        shift = None
+        if w[2]:
+            stretch = float(w[2]) * length / (material.E * section.virtual_cylinder().area)
+            shift = stretch * a  # w[2] = -F: along -a, away from the failure point
+        out[name] = FailureMotion(v / angle if angle > 0 else t, angle, limit, shift)
     return out
 
 
 @dataclass(frozen=True, eq=False)
 class SceneFailure:
-    """Eq. (9) at the scene's failure point and what the planner needs from it.
+    """The failure tasks at the scene's failure point and what the planner needs from them.
 
     Attributes
     ----------
     params : CropParameters
         The crop row, with the stem replaced by the peduncle for a truss
-        (``stem_radius`` = peduncle radius, ``stem_length`` = ``peduncle_lever``).
+        (``stem_radius`` = peduncle radius, ``stem_length`` = ``peduncle_lever``, a uniform beam:
+        :func:`failure_section`).
     task : fracgrasp.crop.models.TaskResult
+        Eq. (9) of the uniform beam at that section (the paper's task; on an abscission row the
+        strategies' loads are the joint's, not this).
     strategies : dict
-        Beam-axis wrenches (:func:`fracgrasp.crop.models.strategy_tasks`).
+        Beam-axis wrenches of the strategies scored (:func:`fracgrasp.crop.models.scored_strategy_tasks`).
     tasks : dict
         Scene-axis wrenches the gripper must apply (:func:`scene_tasks`).
     motions : dict
         :func:`scene_motions`.
+    components : dict
+        Name -> the rows its map prescribes (``'moment'`` or ``'axial_moment'``).
+    strategy_set : str
+        ``'all'`` or ``'paper'`` (:data:`fracgrasp.crop.models.TASK_STRATEGY_SETS`).
+    feasible : dict
+        Name -> whether its loads fail the stem within Δ and Θ (False: a relaxed task).
     """
 
     params: CropParameters
@@ -216,43 +360,86 @@ class SceneFailure:
     strategies: dict
     tasks: dict
     motions: dict
+    components: dict = dataclasses.field(default_factory=dict)
+    strategy_set: str = "all"
+    feasible: dict = dataclasses.field(default_factory=dict)
+
+    @property
+    def stem_model(self) -> str:
+        """The failure section's model: ``'uniform'`` or ``'abscission'`` (the row's, at a pedicel)."""
+        return self.params.failure_model
 
 
-def scene_failure(scene: Scene, m: CropModels) -> SceneFailure:
-    """The failure task of a crop row in a scene: at O (pedicel) or O₂ (peduncle, the whole truss).
+def failure_section(scene: Scene, p: CropParameters) -> CropParameters:
+    """The crop row whose stem is the scene's failure section: ``p`` at a pedicel; at a peduncle
+    (O₂) ``p`` with the peduncle's circle and lever as its stem, a uniform beam of the row's material
+    (an abscission joint is the pedicel's, not the peduncle's)."""
+    if scene.failure_point != "peduncle":
+        return p
+    # load_scene gives a peduncle scene both (it refuses one without)
+    assert scene.peduncle_radius is not None and scene.peduncle_lever is not None
+    return dataclasses.replace(
+        p,
+        stem_profile="circle",
+        stem_radius=scene.peduncle_radius,
+        stem_length=scene.peduncle_lever,
+        failure_model="uniform",
+    )
+
+
+def scene_failure(scene: Scene, m: CropModels, strategies: str = "all") -> SceneFailure:
+    """The failure tasks of a crop row in a scene: at O (pedicel) or O₂ (peduncle, the whole truss).
 
     ``m`` is the row's :class:`fracgrasp.crop.models.CropModels`: at the pedicel its eq. (9)
     task is taken as it is (not solved again).  For the peduncle the crop's material and
     motion limits are kept and the section and beam length are the peduncle's (assumption:
     the peduncle is the same tissue as the pedicel; give the crop row the peduncle's
-    strength otherwise), see :func:`row_failure`.
+    strength otherwise), see :func:`row_failure`.  ``strategies``: ``'all'`` (every strategy
+    the harvest plan scores, with the pulls) or ``'paper'`` (bend, twist, eq. 9).
     """
-    return row_failure(scene, m.params, m.task)
+    return row_failure(scene, m.params, m.task, strategies)
 
 
-def row_failure(scene: Scene, p: CropParameters, task: TaskResult | None = None) -> SceneFailure:
+def row_failure(
+    scene: Scene, p: CropParameters, task: TaskResult | None = None, strategies: str = "all"
+) -> SceneFailure:
     """:func:`scene_failure` of a bare crop row ``p`` (a Monte Carlo sample's scaled row).
 
     ``task`` is the row's eq. (9) task when already solved (used at the pedicel only); None
     solves it (:func:`fracgrasp.crop.models.failure_task`).
     """
-    if scene.failure_point == "peduncle":
-        # load_scene gives a peduncle scene both (it refuses one without)
-        assert scene.peduncle_radius is not None and scene.peduncle_lever is not None
-        p = dataclasses.replace(
-            p,
-            stem_profile="circle",
-            stem_radius=scene.peduncle_radius,
-            stem_length=scene.peduncle_lever,
-        )
+    q = failure_section(scene, p)
+    if q is not p:
         task = None
-    task = failure_task(p) if task is None else task
-    strategies = strategy_tasks(task)
-    tasks = scene_tasks(scene, strategies)
+    task = failure_task(q) if task is None else task
+    specs: dict[str, StrategyTask] = scored_strategy_tasks(q, task, strategies)
+    beam = {n: s.wrench for n, s in specs.items()}
+    comps = {n: s.components for n, s in specs.items()}
+    tasks = scene_tasks(scene, beam, comps)
     motions = scene_motions(
-        scene, strategies, p.material(), p.section(), p.stem_length, p.motion_limits()
+        scene, beam, q.material(), q.section(), q.stem_length, q.motion_limits()
     )
-    return SceneFailure(p, task, strategies, tasks, motions)
+    feasible = {n: s.feasible for n, s in specs.items()}
+    return SceneFailure(q, task, beam, tasks, motions, comps, strategies, feasible)
+
+
+def sample_tasks(scene: Scene, p: CropParameters, components: dict) -> tuple[dict, TaskResult]:
+    """A Monte Carlo sample's tasks (scene axes) of the strategies ``components`` names (name -> rows).
+
+    Each is :func:`fracgrasp.crop.models.strategy_wrench` of the sample's row ``p`` at the scene's
+    failure section (:func:`failure_section`), turned as :func:`scene_tasks` turns it; a strategy
+    that does not fail the sample's stem within Δ and Θ is left out.  Returns the tasks and the
+    section's uniform eq. (9) task (the truss check of
+    :func:`fracgrasp.scene.uncertainty.crop_sampling` reads its pure bending moment).
+    """
+    q = failure_section(scene, p)
+    task = failure_task(q)
+    beam = {}
+    for name, rows in components.items():
+        w = strategy_wrench(q, name, rows, task)
+        if w is not None:
+            beam[name] = w
+    return scene_tasks(scene, beam, components), task
 
 
 def scene_map(
@@ -267,7 +454,10 @@ def scene_map(
 
     Pedicel: the crop's stem and body sites (as :func:`fracgrasp.harvest.plan.plan_harvest`)
     over ``max(2, n_orientations // 2)`` azimuths; peduncle: :func:`truss_sites` (the
-    peduncle and every fruit of the truss, azimuths folded into the sites).  Returns
+    peduncle and every fruit of it, azimuths folded into the sites).  Each task prescribes the
+    rows of ``failure.components`` (a pull's force row along :func:`axial_axis`: z at a pedicel,
+    as the planner's ``'axial_moment'``; at a peduncle those tasks are solved in a frame turned
+    so that the peduncle is its z axis, :func:`_turned_axial_map`).  Returns
     ``(qmap, grasped, labels)``.
     """
 
@@ -275,16 +465,82 @@ def scene_map(
     n_az = max(2, n_orientations // 2)
     az = np.linspace(0.0, math.pi, n_az, endpoint=False)
     rolls = np.linspace(0.0, math.pi, n_orientations, endpoint=False)
+    own = tuple((n, c) for n, c in failure.components.items() if c != "moment")
     opts = MapOptions(n_sides=p.n_sides, conservative_cones=p.conservative_cones)
     if scene.failure_point == "pedicel":
         n_stem = max(1, n_positions // 3)
         sites = scene.target.sites(n_stem, max(2, n_positions - n_stem))
+        opts = dataclasses.replace(opts, task_components=own or None)
         qm = quality_map(sites, friction, failure.tasks, max_normal_force, az, rolls, opts)
         return qm, grasped_parts(qm, None), [f"{s.part} {s.parameter:.4g}" for s in sites]
     n_ped = max(1, n_positions // 2)
     sites, grasped, labels = truss_sites(scene, n_ped, max(2, n_positions - n_ped), az)
-    qm = quality_map(sites, friction, failure.tasks, max_normal_force, [0.0], rolls, opts)
+    if not own:
+        qm = quality_map(sites, friction, failure.tasks, max_normal_force, [0.0], rolls, opts)
+        return qm, grasped, labels
+    qm = _turned_axial_map(sites, friction, failure, max_normal_force, rolls, opts, scene)
     return qm, grasped, labels
+
+
+def _turning(a: np.ndarray) -> np.ndarray:
+    """A rotation R (det +1) with ``R a = e_z`` (``a`` a unit vector)."""
+    e1 = _perpendicular(a)
+    R = np.array([e1, np.cross(a, e1), a])
+    assert np.linalg.det(R) > 0
+    return R
+
+
+def _turned_axial_map(sites, friction, failure: SceneFailure, fmax, rolls, opts, scene):
+    """The truss map (azimuth 0 only) with its pull tasks solved in a frame whose z is the
+    peduncle's axis :func:`axial_axis` (the planner prescribes a pull's force along z), its moment
+    tasks as without pulls; the two maps joined in the tasks' order, with the sites and tasks of
+    the scene's frame.  Q is unchanged by turning the whole problem (contacts, pads and task)."""
+    names = tuple(failure.tasks)
+    axial = [n for n in names if failure.components[n] != "moment"]
+    moment = [n for n in names if n not in axial]
+    R = _turning(axial_axis(scene))
+    turned = [GraspSite(s.part, s.parameter, s.contacts, R @ s.center, R @ s.frame) for s in sites]
+    tasks_t = {
+        n: np.concatenate([R @ failure.tasks[n][:3], R @ failure.tasks[n][3:]]) for n in axial
+    }
+    a_opts = dataclasses.replace(opts, components=AXIAL_COMPONENTS)
+    parts = [(quality_map(turned, friction, tasks_t, fmax, [0.0], rolls, a_opts), axial)]
+    if moment:
+        tasks_m = {n: failure.tasks[n] for n in moment}
+        parts.insert(0, (quality_map(sites, friction, tasks_m, fmax, [0.0], rolls, opts), moment))
+    return _joined(parts, sites, names, np.array([failure.tasks[n] for n in names]), failure)
+
+
+def _joined(parts, sites, names, T, failure: SceneFailure) -> QualityMap:
+    """One map of the tasks ``names`` from maps of some of them over the same candidates."""
+    first = parts[0][0]
+    ratios = np.zeros(first.ratios.shape[:-1] + (len(names),))
+    for qm, these in parts:
+        for m, n in enumerate(these):
+            ratios[..., names.index(n)] = qm.ratios[..., m]
+    fmax = first.max_normal_force
+    with np.errstate(divide="ignore", invalid="ignore"):
+        need = np.where(ratios > 0, fmax / ratios, np.inf)
+    comps = tuple(failure.components[n] for n in names)
+    mixed = len(set(comps)) > 1
+    return dataclasses.replace(
+        first,
+        sites=tuple(sites),
+        task_names=names,
+        tasks=T,
+        ratios=ratios,
+        Q=np.min(ratios, axis=-1),
+        binding=np.argmin(ratios, axis=-1),
+        normal_force_needed=need,
+        method="+".join(dict.fromkeys(qm.method for qm, _ in parts)),
+        components="moment" if mixed else comps[0],
+        task_components=comps if mixed else None,
+        options=dataclasses.replace(
+            first.options,
+            components="moment" if mixed else comps[0],
+            task_components=tuple(zip(names, comps, strict=True)) if mixed else None,
+        ),
+    )
 
 
 def grasped_parts(qmap, grasped=None) -> list:

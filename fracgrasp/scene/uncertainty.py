@@ -29,6 +29,7 @@ the contact points on the stem are not moved by it (their lever arm l ≫ c).
 from __future__ import annotations
 
 import csv
+import dataclasses
 import math
 from dataclasses import dataclass
 from statistics import NormalDist
@@ -40,13 +41,16 @@ from ..core import paths
 from ..crop.models import CropModels
 from ..friction.anisotropic import AnisotropicFriction
 from ..friction.identification import fit_friction_table
-from ..grasping.edge_structure import contact_edges, support_edges
+from ..grasping.edge_structure import SPAN_TOL, contact_edges, support_edges
 from ..grasping.engine import max_wrench_batch, support_reach
-from ..grasping.grasp import contact_pyramid
-from ..grasping.planner import Fruit, MapOptions, quality_map
+from ..grasping.grasp import contact_pyramid, grasp_matrix
+from ..grasping.planner import AXIAL_COMPONENTS, Fruit, MapOptions, quality_map
+from ..grasping.quality import force_program, task_rows
 from ..grasping.robust_map import MapSamples, robust_quality_map
+from ..grasping.simplex import simplex_reach
 from ..grasping.wrench_space import components_rows, wrench_scaling
-from .failure_point import row_failure, scaled_truss_sites
+from .failure_point import axial_axis as scene_axial_axis
+from .failure_point import sample_tasks, scaled_truss_sites
 from .plant import scaled_fruits, scene_from_dict
 
 __all__ = [
@@ -66,6 +70,7 @@ __all__ = [
     "CropSampling",
     "crop_sampling",
     "batchable",
+    "task_subset",
 ]
 
 STRENGTH_VARIATION = paths.DATA / "strength_variation.csv"
@@ -673,6 +678,7 @@ def robust_map(
     uncertainty: Uncertainty,
     nominal_friction,
     run: MonteCarlo,
+    axial_axis=(0.0, 0.0, 1.0),
 ) -> RobustMap:
     """Seeded Monte Carlo of the squeeze each candidate needs (see the module docstring).
 
@@ -701,6 +707,14 @@ def robust_map(
         :func:`fracgrasp.grasping.engine.max_wrench_batch` call per sample and site group.
         Both give the same ``need`` to round-off (``tests/test_scene_map_batch.py``).  The
         pyramids are the nominal map's (:attr:`fracgrasp.QualityMap.options`).
+    axial_axis : (3,)
+        The stem's axis along which the map's pull tasks (``'axial_moment'``,
+        :meth:`fracgrasp.QualityMap.components_of`) prescribe the force (the map's frame;
+        :func:`fracgrasp.scene.failure_point.axial_axis`, z for a fruit's pedicel).  A map whose
+        tasks prescribe different rows is resampled one kind of rows at a time: its moment tasks
+        as above, its pull tasks by :func:`_need_axial` (eq. 15 with the force along the axis and
+        the moments prescribed, the batched simplex of the planner's ``'axial_moment'`` maps; all
+        samples in one call, or with ``batched=False`` one call per sample).
     """
     n_samples, seed, candidates = run.n_samples, run.seed, run.candidates
     whole = candidates is None
@@ -725,16 +739,180 @@ def robust_map(
     if len(kept) < len(tasks):  # condition on the plant as it hangs
         draws = {k: v[kept] for k, v in draws.items()}
         tasks = [tasks[n] for n in kept]
+    kinds = {n: qmap.components_of(n) for n in names}
+    if len(set(kinds.values())) == 1 and AXIAL_COMPONENTS not in kinds.values():
+        need = _need_of(qmap, cand, site_builder, tasks, draws, (whole, run.batched))
+    else:  # one kind of rows at a time, over the same samples
+        need = np.full((len(tasks), len(cand), len(names)), np.inf)
+        for kind in dict.fromkeys(kinds.values()):
+            these = [n for n in names if kinds[n] == kind]
+            sub = task_subset(qmap, these)
+            idx = [names.index(n) for n in these]
+            if kind == AXIAL_COMPONENTS:
+                axis = np.asarray(axial_axis, dtype=float)
+                part = _need_axial(sub, cand, site_builder, tasks, draws, (axis, run.batched))
+            else:
+                part = _need_of(sub, cand, site_builder, tasks, draws, (whole, run.batched))
+            need[..., idx] = part
+    rejected = int(n_samples) - len(kept)
+    return RobustMap(cand, names, need, fmax, run.squeeze_range, seed, rejected)
+
+
+def _need_of(qmap, cand, site_builder, tasks, draws, how) -> np.ndarray:
+    """``need`` of a map whose tasks all prescribe ``qmap.components`` (three or six rows):
+    SPEED's robust map for the whole map at the nominal fruit size, else the batched support
+    functions or the per-sample engine calls (see :func:`robust_map`); ``how`` is
+    ``(whole, batched)``."""
+    whole, batched = how
     need = None
     opts = _map_options(qmap)
     if whole and np.all(draws["size"] == 1.0) and opts.torsion == 0:
         need = _need_by_robust_quality_map(qmap, site_builder(1.0), tasks, draws["friction"])
-    if need is None and run.batched and batchable(opts) is None:
+    if need is None and batched and batchable(opts) is None:
         need = _need_batched(qmap, cand, site_builder, tasks, draws)
     if need is None:
         need = _need_by_groups(qmap, cand, site_builder, tasks, draws)
-    rejected = int(n_samples) - len(kept)
-    return RobustMap(cand, names, need, fmax, run.squeeze_range, seed, rejected)
+    return need
+
+
+def task_subset(qmap, names):
+    """The map ``qmap`` (:class:`fracgrasp.QualityMap`) restricted to the tasks ``names`` (in that
+    order): their wrenches, ratios, rows and options; Q, the binding task and the squeeze needed
+    over them alone."""
+    names = tuple(names)
+    missing = [n for n in names if n not in qmap.task_names]
+    if not names or missing:
+        raise ValueError(f"names must be among the map's tasks {qmap.task_names}, got {names}")
+    idx = [list(qmap.task_names).index(n) for n in names]
+    comps = tuple(qmap.components_of(n) for n in names)
+    mixed = len(set(comps)) > 1
+    opts = _map_options(qmap)
+    opts = dataclasses.replace(
+        opts,
+        components="moment" if mixed else comps[0],
+        task_components=tuple(zip(names, comps, strict=True)) if mixed else None,
+    )
+    ratios = qmap.ratios[..., idx]
+    return dataclasses.replace(
+        qmap,
+        task_names=names,
+        tasks=qmap.tasks[idx],
+        ratios=ratios,
+        Q=np.min(ratios, axis=-1),
+        binding=np.argmin(ratios, axis=-1),
+        normal_force_needed=qmap.normal_force_needed[..., idx],
+        components=opts.components,
+        options=opts,
+        task_components=comps if mixed else None,
+    )
+
+
+def _prescribed_axial(X: np.ndarray, z_c: np.ndarray, t_c: np.ndarray) -> np.ndarray:
+    """Rows ``[z_c . f; m + t_c x f]`` of canonical-frame wrenches ``X`` (..., 6, m): the force
+    along the stem's axis and the moment at O, both in the grasp's canonical frame (as the
+    planner's ``'axial_moment'`` map forms them; ``z_c = R^T a``, ``t_c = R^T t``)."""
+    f, mom = X[..., :3, :], X[..., 3:, :]
+    axial = np.einsum("...i,...im->...m", z_c, f)[..., None, :]
+    return np.concatenate([axial, mom + np.cross(t_c[..., :, None], f, axis=-2)], axis=-2)
+
+
+def _need_axial(qmap, cand, site_builder, tasks, draws, how) -> np.ndarray:
+    """``need`` (S, n_c, n_t) of tasks with a pull (``'axial_moment'``): eq. (15) with the force
+    along the stem's axis ``a`` and the moments at O prescribed, each sample with its pyramid,
+    sites and tasks.  ``how`` is ``(a, batched)``.
+
+    Each (sample, candidate) is the canonical grasp of its site and roll with the sample's
+    friction (:meth:`fracgrasp.GraspSite.canonical_grasp`, its wrench matrix and limit rows by
+    :func:`fracgrasp.grasping.quality.force_program`), placed at its azimuth ``(R, t)``: the
+    prescribed rows of its canonical wrenches are ``[(R^T a)^T f; m + (R^T t) x f]`` and the task
+    direction ``[a^T F; R^T M]``, mapped to independent rows by
+    :func:`fracgrasp.grasping.quality.task_rows` and solved by the batched simplex
+    (:func:`fracgrasp.grasping.simplex.simplex_reach`), as :func:`fracgrasp.quality_map` solves
+    an ``'axial_moment'`` map (there ``a = e_z``); a direction outside the rows' span is 0.
+    ``batched``: every sample in one simplex call, else one call per sample (the reference).
+    """
+    axis, batched = how
+    names = tuple(qmap.task_names)
+    fmax = float(qmap.max_normal_force)
+    opts = _map_options(qmap)
+    kw = opts.grasp_kwargs(fmax)
+    S, C, T = len(tasks), len(cand), len(names)
+    need = np.full((S, C, T), np.inf)
+    closed = np.asarray(qmap.closure)[cand[:, 0], cand[:, 2]]
+    programs: dict = {}
+    placed: dict = {}
+    models: dict = {}
+
+    def lp_set(n: int, c: int):
+        i, j, k = (int(x) for x in cand[c])
+        z = float(draws["size"][n])
+        if z not in placed:
+            built = site_builder(z)
+            placed[z] = built, {}
+        built, where = placed[z]
+        if i not in where:
+            where[i] = built[i].placements(qmap.azimuths_rad)
+        R, t = where[i][0][j], where[i][1][j]
+        fr = tuple(float(x) for x in draws["friction"][n])
+        if fr not in models:
+            models[fr] = AnisotropicFriction(*fr)
+        key = (fr, np.round(built[i].contacts, 12).tobytes(), k)
+        if key not in programs:
+            g0 = built[i].canonical_grasp(models[fr], qmap.rolls_rad[k], **kw)
+            programs[key] = (grasp_matrix(g0), force_program(g0))
+        G, prog = programs[key]
+        return R, R.T @ axis, R.T @ t, G, prog
+
+    groups = [list(range(S))] if batched else [[n] for n in range(S)]
+    for members in groups:
+        pairs = [(n, c) for n in members for c in range(C) if closed[c]]
+        pairs = [(n, c) for n, c in pairs if any(name in tasks[n] for name in names)]
+        if not pairs:
+            continue
+        built = [lp_set(n, c) for n, c in pairs]
+        z_c = np.array([b[1] for b in built])
+        t_c = np.array([b[2] for b in built])
+        Gp = _prescribed_axial(np.array([b[3] for b in built]), z_c, t_c)
+        Wp = _prescribed_axial(np.array([b[4].W for b in built]), z_c, t_c)
+        P, U, _ = task_rows(Gp)
+        E = P @ Wp
+        A = np.array([b[4].A_ub for b in built])
+        bb = np.array([b[4].b_ub for b in built])
+        lps, d_all, norm_all = [], [], []
+        for m, (n, c) in enumerate(pairs):
+            R = built[m][0]
+            for tt, name in enumerate(names):
+                if name in tasks[n]:
+                    w = np.asarray(tasks[n][name], dtype=float)
+                    d = np.concatenate([[axis @ w[:3]], R.T @ w[3:]])
+                    lps.append((m, n, c, tt))
+                    d_all.append(d)
+                    norm_all.append(np.linalg.norm(d))
+        if not lps:
+            continue
+        norms = np.array(norm_all)
+        if np.any(norms == 0):
+            raise ValueError(
+                "a pull task has no component in the prescribed rows (F along the stem, M)"
+            )
+        d = np.array(d_all) / norms[:, None]
+        m_idx = np.array([lp[0] for lp in lps])
+        along = np.einsum("brq,br->bq", U[m_idx], d)
+        inside = np.linalg.norm(d - np.einsum("brq,bq->br", U[m_idx], along), axis=-1) <= SPAN_TOL
+        e = np.einsum("bqr,br->bq", P[m_idx], d)
+        s = np.zeros(len(lps))
+        if inside.any():
+            ins = np.nonzero(inside)[0]
+            e_norm = np.linalg.norm(e[ins], axis=1)
+            val, _ = simplex_reach(
+                E, A[m_idx[ins]], bb[m_idx[ins]], e[ins] / e_norm[:, None], index=m_idx[ins]
+            )
+            s[ins] = val / e_norm
+        with np.errstate(divide="ignore"):
+            nd = np.where(s > 0, fmax * norms / np.where(s > 0, s, 1.0), np.inf)
+        for (_, n, c, tt), v in zip(lps, nd, strict=True):
+            need[n, c, tt] = v
+    return need
 
 
 # -- a crop row in a scene ---------------------------------------------------------------------
@@ -807,9 +985,17 @@ def crop_uncertainty(
 
 
 def _scaled_params(p, radius: float, strength: float):
-    import dataclasses
+    """The row ``p`` of a sample: stem dimensions times ``radius``, strengths times ``strength``.
 
-    ch = {}
+    On a row with an abscission joint its effective radius ``a`` scales with the stem (a thicker
+    pedicel has a wider abscission zone: Weng et al. 2024 measured pull-off force rising with the
+    abscission zone's diameter) and both its tensile and shear strengths with the one strength
+    factor (a riper or wetter joint is weaker in both; no study found separates their spread), so
+    its pure loads scale as the beam's: a pull by ``strength radius^2``, a moment by
+    ``strength radius^3``.  The strength CV is the row's ``strength_cv`` or the material's
+    (:func:`strength_cv`), as for the beam.
+    """
+    ch: dict[str, Any] = {}
     if p.stem_profile == "circle":
         ch["stem_radius"] = p.stem_radius * radius
     elif p.stem_profile in ("square", "rectangle"):
@@ -819,6 +1005,10 @@ def _scaled_params(p, radius: float, strength: float):
         ch["stem_points"] = tuple(tuple(radius * x for x in pt) for pt in p.stem_points)
     for f in ("yield_strength", "ultimate_strength"):
         if getattr(p, f) is not None:
+            ch[f] = getattr(p, f) * strength
+    if p.abscission_radius is not None:
+        ch["abscission_radius"] = p.abscission_radius * radius
+        for f in ("abscission_tensile_strength", "abscission_shear_strength"):
             ch[f] = getattr(p, f) * strength
     return dataclasses.replace(p, **ch)
 
@@ -838,13 +1028,15 @@ class CropSampling:
     tasks: Any
     friction: tuple
     squeeze_range: tuple
+    axial_axis: tuple = (0.0, 0.0, 1.0)
+    """The stem's axis of the map's pull tasks (:func:`fracgrasp.scene.failure_point.axial_axis`)."""
 
     def robust_map(self, uncertainty: Uncertainty, run: MonteCarlo) -> RobustMap:
         """:func:`robust_map` of this map; ``run.squeeze_range`` is replaced by :attr:`squeeze_range`."""
-        import dataclasses
-
         run = dataclasses.replace(run, squeeze_range=self.squeeze_range)
-        return robust_map(self.qmap, self.sites, self.tasks, uncertainty, self.friction, run)
+        return robust_map(
+            self.qmap, self.sites, self.tasks, uncertainty, self.friction, run, self.axial_axis
+        )
 
 
 def crop_sampling(m: CropModels, scene, qmap) -> CropSampling:
@@ -860,9 +1052,14 @@ def crop_sampling(m: CropModels, scene, qmap) -> CropSampling:
     their lever arms about O₂, and the truss's weight in the tasks.  A sample whose truss
     would break its peduncle under its own weight (heavier fruit, a weaker or thinner
     peduncle) contradicts the plant hanging there and is rejected (:attr:`RobustMap.rejected`).
-    """
-    import dataclasses
 
+    Each sample's tasks are those of the map's strategies (:meth:`fracgrasp.QualityMap.components_of`
+    names their rows) on the sample's row (:func:`_scaled_params`), with the row's
+    ``failure_model`` (the uniform beam, or the abscission joint, its radius and strengths scaled
+    as the stem's): :func:`fracgrasp.scene.failure_point.sample_tasks`.  A strategy that does
+    not fail the sample's stem within Δ and Θ is absent from it (no success).  With a pull among
+    the tasks the fruit size also scales the weight a pedicel carries along the stem.
+    """
     p = m.params
     scene = scene_from_dict({"name": "isolated"}, m.fruit) if scene is None else scene
     fm = m.friction.model
@@ -879,21 +1076,26 @@ def crop_sampling(m: CropModels, scene, qmap) -> CropSampling:
         f = Fruit(t.body_radius * size, t.stem_radius, t.stem_length, body_polar=t.polar * size)
         return f.sites(n_stem, len(body), body[-1].parameter if body else 0.0)
 
+    comps = {n: qmap.components_of(n) for n in qmap.task_names}
+    pulls = AXIAL_COMPONENTS in comps.values()
+
     def tasks(radius, strength, size):
         q = _scaled_params(p, radius, strength)
         sc = scene
-        if truss:  # the truss's weight and lever arms follow the fruit size
+        if truss or pulls:  # the weight (and a truss's lever arms) follow the fruit size
             sc = scaled_fruits(scene, size) if size != 1.0 else scene
+        if truss:
             sc = dataclasses.replace(sc, peduncle_radius=scene.peduncle_radius * radius)
-        f = row_failure(sc, q)
+        out, task = sample_tasks(sc, q, comps)
         # the weight's moment about O2 is pure bending (the fruits hang below the peduncle):
         # at or above the peduncle's bending strength this truss could not be hanging there
-        if truss and np.linalg.norm(sc.gravity_moment()) >= f.task.failure.pure_bending_moment:
+        if truss and np.linalg.norm(sc.gravity_moment()) >= task.failure.pure_bending_moment:
             return None
-        return f.tasks if f.task.feasible else {}
+        return out
 
     squeeze = (m.gripper.min_force_N, m.finger_force_limit)
-    return CropSampling(qmap, sites, tasks, (fm.mxx, fm.mxy, fm.myy), squeeze)
+    axis = tuple(float(x) for x in scene_axial_axis(scene))
+    return CropSampling(qmap, sites, tasks, (fm.mxx, fm.mxy, fm.myy), squeeze, axis)
 
 
 def crop_robust_map(
