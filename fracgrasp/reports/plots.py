@@ -41,6 +41,7 @@ from typing import Any
 
 import numpy as np
 
+from ..crop.detachment import strategy_loads
 from ..crop.models import failure_task, finger_force_limit, strategy_tasks
 from ..experiment.failurelogs import FailureLog
 from ..experiment.simulation import FailureAnalysis, analyse_failure_log
@@ -886,6 +887,7 @@ def plot_mujoco_failure(quasi_static: FailureLog, mujoco: FailureLog):
 
 __all__ += [
     "plot_failure_envelope",
+    "plot_joint_envelope",
     "plot_friction",
     "plot_q_map",
     "plot_q_maps",
@@ -902,10 +904,15 @@ def plot_failure_envelope(ax, plan_or_params, task=None, n: int = 181):
 
     ``plan_or_params``: a :class:`fracgrasp.harvest.plan.HarvestPlan`, or
     :class:`fracgrasp.crop.parameters.CropParameters` with ``task``
-    (:class:`fracgrasp.crop.models.TaskResult`, default computed).  Returns ``ax``.
+    (:class:`fracgrasp.crop.models.TaskResult`, default computed).  The boundary is the row's
+    ``failure_model``'s: the uniform beam's (virtual cylinder, §III), or on an ``abscission``
+    row the joint's (:func:`plot_joint_envelope`; ``task`` is then not used).  The legend names
+    the model.  Returns ``ax``.
     """
 
     p = plan_or_params.params if isinstance(plan_or_params, HarvestPlan) else plan_or_params
+    if p.failure_model == "abscission":
+        return plot_joint_envelope(ax, p, n)
     task = (
         task
         if task is not None
@@ -915,20 +922,73 @@ def plot_failure_envelope(ax, plan_or_params, task=None, n: int = 181):
     mb, mt = failure_boundary(p.material(), p.section(), np.linspace(0.0, math.pi / 2, n))
     ax.plot(mb, mt, "k-", lw=2, label="failure boundary (virtual cylinder)")
     top = max(float(np.max(mb)), float(np.max(mt)))
-    bx = min(w.M_b_max, 1.5 * top)
-    by = min(w.M_t_max, 1.5 * top)
-    ax.fill_between([0, bx], 0, by, color="tab:green", alpha=0.12, label="allowed by Δ and Θ")
-    ax.plot([0, bx, bx], [by, by, 0], color="tab:green", lw=1)
+    bx, by = _motion_box_patch(ax, w.M_b_max, w.M_t_max, top)
     if w.feasible:
         ax.plot([w.M_b], [w.M_t], "o", color="tab:red", ms=9, label=f"eq. (9) optimum ({w.mode})")
     else:
         t = task.task
         ax.plot([t.M_b], [t.M_t], "v", color="tab:orange", ms=9, label="optimum after relaxation")
-    ax.set_xlim(0, 1.15 * max(top, bx if w.M_b_max < 1.5 * top else 0))
-    ax.set_ylim(0, 1.15 * max(top, by if w.M_t_max < 1.5 * top else 0))
+    _envelope_axes(ax, top, bx, by, w.M_b_max, w.M_t_max)
+    return ax
+
+
+def _motion_box_patch(ax, B: float, T: float, top: float) -> tuple[float, float]:
+    """The Δ/Θ box ``M_b <= B``, ``M_t <= T`` shaded (clipped at 1.5 x ``top``); its corner."""
+    bx = min(B, 1.5 * top)
+    by = min(T, 1.5 * top)
+    ax.fill_between([0, bx], 0, by, color="tab:green", alpha=0.12, label="allowed by Δ and Θ")
+    ax.plot([0, bx, bx], [by, by, 0], color="tab:green", lw=1)
+    return bx, by
+
+
+def _envelope_axes(ax, top: float, bx: float, by: float, B: float, T: float) -> None:
+    ax.set_xlim(0, 1.15 * max(top, bx if B < 1.5 * top else 0))
+    ax.set_ylim(0, 1.15 * max(top, by if T < 1.5 * top else 0))
     ax.set_xlabel("bending moment M_b (N m)")
     ax.set_ylabel("twisting moment M_t (N m)")
     ax.legend(fontsize=8, loc="upper right")
+
+
+def plot_joint_envelope(ax, p, n: int = 181):
+    """An abscission row's failure boundary without a pull, the Δ/Θ box and the joint's eq. (9).
+
+    The joint of :mod:`fracgrasp.mechanics.abscission` fails at F = 0 on the quarter ellipse
+    ``(M_b / M_b0)^2 + (M_t / M_t0)^2 = 1`` (``M_b0 = σ_t π a^3 / 4``, ``M_t0 = τ_s π a^3 / 2``),
+    drawn solid; the uniform beam of the same row (virtual cylinder, §III), which this row does
+    not fail by, dotted for comparison.  The box is the moments Δ and Θ allow through the stem's
+    stiffness (eq. 7-8) and the point the joint's eq. (9), ``bend_and_twist`` of
+    :func:`fracgrasp.crop.detachment.strategy_loads` (the least hand force, the loads the plan
+    scores); when no bend and twist fits, the joint's pure bend and twist, beyond the box.
+    ``p``: :class:`fracgrasp.crop.parameters.CropParameters`.  Returns ``ax``.
+    """
+    w = strategy_loads(p)["bend_and_twist"]
+    B0, T0 = w.pure_bending_moment, w.pure_torsion_moment
+    psi = np.linspace(0.0, math.pi / 2, n)
+    ax.plot(
+        B0 * np.cos(psi),
+        T0 * np.sin(psi),
+        "k-",
+        lw=2,
+        label="failure boundary: abscission joint (σ_t, τ_s, a)",
+    )
+    mb, mt = failure_boundary(p.material(), p.section(), psi)
+    ax.plot(mb, mt, ls=":", color="0.5", lw=1.2, label="uniform beam (not this row's model)")
+    top = max(B0, T0)
+    bx, by = _motion_box_patch(ax, w.M_b_max, w.M_t_max, top)
+    if w.feasible:
+        ax.plot(
+            [w.M_b], [w.M_t], "o", color="tab:red", ms=9, label=f"eq. (9) on the joint ({w.mode})"
+        )
+    else:
+        ax.plot(
+            [B0, 0.0],
+            [0.0, T0],
+            "v",
+            color="tab:orange",
+            ms=9,
+            label="pure bend and twist (beyond Δ, Θ)",
+        )
+    _envelope_axes(ax, top, bx, by, w.M_b_max, w.M_t_max)
     return ax
 
 
