@@ -13,6 +13,7 @@ from fracgrasp.crop import models
 from fracgrasp.crop import table as crops
 from fracgrasp.harvest import plan as harvest
 from fracgrasp.reports import crop_report
+from fracgrasp.robots.grippers import min_force_warning
 
 TINY = {"map_positions": 4, "map_orientations": 4, "n_sides": 8}
 
@@ -206,10 +207,13 @@ def test_a_gripper_whose_least_squeeze_exceeds_the_bruise_limit_is_a_warning():
     plum = harvest.plan_harvest(models.crop_models(row), arm=False)
     spec = models.crop_models(row).gripper
     assert spec.min_force_N > row.bruise_limit  # the case: 20 N > 10 N
-    summary = crop_report.report_summary(plum)
-    floor = [w for w in summary["warnings"] if "least squeeze" in w]
-    assert floor == [summary["gripper_floor"]]
-    assert f"{spec.min_force_N:.3g} N per finger, is above the 10 N bruise limit" in floor[0]
+    # one source of the words: the crop-row check's (robots.grippers.min_force_warning), said once
+    check = min_force_warning(spec, row.bruise_limit, row.gripper_force_limit)
+    assert check is not None and "above the bruise limit bruise_limit_N = 10 N" in check
+    summary = crop_report.report_summary(plum, caught=[check])
+    floor = [w for w in summary["warnings"] if check in w]
+    assert floor == [summary["gripper_floor"]] and floor[0].startswith(check)
+    assert "no squeeze is allowed" in floor[0]
     glance = crop_report.at_a_glance(summary)
     assert "Warnings**: none" not in glance and floor[0] in glance
     assert "**P(success)**: 0: no squeeze is allowed" in glance

@@ -38,7 +38,7 @@ from ..crop.table import read_crop_table
 from ..harvest.plan import HarvestPlan
 from ..harvest.sensitivity import joint_calibration
 from ..harvest.strategies import load_words
-from ..robots.grippers import load_gripper
+from ..robots.grippers import load_gripper, min_force_warning
 
 __all__ = [
     "GRASP",
@@ -203,23 +203,20 @@ def _is_estimate(name: str, estimated: Sequence[str], sources: Mapping[str, str]
 
 
 def _gripper_floor(plan: HarvestPlan) -> str | None:
-    """A gripper that cannot squeeze as little as the finger limit allows, in words (None if it can)."""
+    """A gripper that cannot squeeze as little as the finger limit allows, in words (None if it can).
+
+    The words and the test are the crop-row check's, :func:`fracgrasp.robots.grippers.min_force_warning`
+    (the gripper's least force against the bruise limit and the row's ``gripper_force_limit_N``),
+    with what it means for the report.  The gripper file's own force limit, the other part of
+    the finger limit (:func:`fracgrasp.crop.models.finger_force_limit`), is never below its
+    least force.
+    """
     p = plan.params
     spec = plan.scene.gripper if plan.scene is not None else load_gripper(p.gripper)
-    fmin = float(spec.min_force_N or 0.0)
-    limit = finger_force_limit(p)
-    if not fmin > limit:
+    words = min_force_warning(spec, p.bruise_limit, p.gripper_force_limit)
+    if words is None:
         return None
-    which = (
-        f"the {p.bruise_limit:.3g} N bruise limit"
-        if p.bruise_limit <= limit
-        else f"the row's gripper force limit of {limit:.3g} N"
-    )
-    return (
-        f"gripper {spec.name}: its least squeeze, {fmin:.3g} N per finger, is above {which}: "
-        "every grasp it can hold bruises the fruit, so no squeeze is allowed and P(success) is 0 "
-        "(or not computed)"
-    )
+    return f"{words}: every grasp bruises the fruit, so no squeeze is allowed and P(success) is 0 (or not computed)"
 
 
 def report_warnings(
