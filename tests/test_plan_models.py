@@ -95,6 +95,9 @@ def test_every_scored_strategy_of_an_abscission_row_is_the_joints_load(name):
             assert np.array_equal(plan.q_map.tasks[t], w.wrench), s.strategy  # the map's task
         elif s.same_as is not None:
             assert s.same_as in plan.tasks  # points to a scored task
+            if load_key(s.same_as) != w.mode:  # a negligible pull dropped (strat.NEGLIGIBLE_PULL)
+                assert 0 < w.F < strat.NEGLIGIBLE_PULL * w.pure_axial_force, s.strategy
+                continue
             assert load_key(s.same_as) == w.mode, s.strategy
             assert np.array_equal(plan.tasks[s.same_as], w.wrench)
     res = plan.results()

@@ -93,7 +93,14 @@ from ..grasping.quality import force_program, task_rows
 from ..grasping.simplex import simplex_reach
 from ..grasping.wrench_space import components_rows
 from ..scene.uncertainty import DEFAULT_CV, crop_uncertainty, lognormal_factors
-from .strategies import STRATEGY_LOADS, StrategyScore, choose_strategy, strategy_margin
+from .strategies import (
+    STRATEGY_LOADS,
+    StrategyScore,
+    choose_strategy,
+    negligible_pull,
+    strategy_margin,
+    without_pull,
+)
 
 __all__ = [
     "FIELD_MEASUREMENTS",
@@ -930,6 +937,17 @@ class PlanModel:
             if ok.any():
                 r[ok] = _ratios(self.grasps[name], w[ok], {k: q[k][ok] for k in "klah"}, nominal)
             ratio[name] = r
+        # a negligible pull is no part of a strategy (strategies.negligible_pull): its ratio is
+        # that of the strategy without it, which the near-tie rule then prefers (fewer loads)
+        pure_pull = (
+            q["st"] * math.pi * q["aj"] ** 2 if self.joint else q["S"] * math.pi * q["c"] ** 2
+        )
+        for name in self.names:
+            reduced = without_pull(name, self.joint)
+            if reduced in ratio:
+                w, ok = loads[name]
+                drop = ok & negligible_pull(-w[:, 2], pure_pull) & (ratio[reduced] > 0)
+                ratio[name] = np.where(drop, ratio[reduced], ratio[name])
         choice = []
         for i in range(n):
             live = {k: float(v[i]) for k, v in ratio.items() if v[i] > 0}

@@ -45,6 +45,22 @@ friction cone, 2.2 % at 15 sides), are not told apart by the model, and the stra
 fewer loads among them is kept (the tomato's bend with a 0.015 N pull is its bend).
 A strategy whose loads fit within Δ and Θ only after a relaxation (the paper's eq. 9 when it is
 infeasible) is scored but recommended only when no feasible strategy has a ratio above 0.
+
+A negligible pull
+-----------------
+A strategy with a pull whose optimum pulls with less than :data:`NEGLIGIBLE_PULL` (0.1 %) of the
+stem's pure failure pull :math:`F_0` (``pure_axial_force``: :math:`F / F_0` is the pull's share of
+the failure stress at the outer fibre, :math:`σ_{axial} / S` on the beam, :math:`σ / σ_t` on the
+joint) is reported as the strategy without it (:func:`without_pull`, ``same_as``), when that one
+is feasible and scored: the cherry's ``bend_twist_and_pull`` with :math:`F = 7 \cdot 10^{-5}`
+N (:math:`F / F_0 \approx 10^{-5}`) is its ``bend+twist``, the tomato's ``bend_and_pull`` with
+0.015 N its ``bend``.  Such a pull carries less of the failure than any input is known to (the
+strengths' spreads are 10 % and more), and the rest of the load fails the stem within
+:math:`F / F_0` of the failure surface; yet scored as its own task it asks the grasp to deliver
+that pull as well (a force row of the task), so its Q differs from the pure strategy's by the
+cost of a load that does nothing, percents for small moments (the cherry's 77.7 against 79.2).
+The sensitivity's fast model applies the same rule per sample
+(:func:`fracgrasp.harvest.sensitivity.PlanModel`).
 """
 
 from __future__ import annotations
@@ -72,6 +88,9 @@ __all__ = [
     "choose_strategy",
     "rank_strategies",
     "load_words",
+    "NEGLIGIBLE_PULL",
+    "without_pull",
+    "negligible_pull",
 ]
 
 PAPER_STRATEGIES = ("bend", "twist", "bend+twist")
@@ -96,6 +115,43 @@ STRATEGY_LOADS = {
 
 _PAPER_MODE = {"bending": "bend", "torsion": "twist"}
 _AXIAL_MODE = {"bend_and_twist": "bend+twist"}
+
+NEGLIGIBLE_PULL = 1e-3
+"""A pull below this fraction of the stem's pure failure pull F_0 is no part of a strategy (see
+the module docstring, "A negligible pull")."""
+
+_WITHOUT_PULL = {"twist_and_pull": "twist", "bend_and_pull": "bend"}
+
+
+def without_pull(strategy: str, joint: bool) -> str | None:
+    """The plan's strategy of ``strategy``'s loads without the pull, or None when there is none.
+
+    On a uniform row the lever-weighted bend and twist is not one of the plan's tasks (its
+    ``bend+twist`` is eq. 9 as printed), so ``bend_twist_and_pull`` has none there.
+
+    Examples
+    --------
+    >>> without_pull("twist_and_pull", False), without_pull("bend_twist_and_pull", True)
+    ('twist', 'bend+twist')
+    >>> without_pull("bend_twist_and_pull", False) is None, without_pull("pull", True) is None
+    (True, True)
+    """
+    if strategy not in STRATEGY_LOADS:
+        raise ValueError(f"strategy must be one of {tuple(STRATEGY_LOADS)}, got {strategy!r}")
+    if strategy == "bend_twist_and_pull":
+        return "bend+twist" if joint else None
+    return _WITHOUT_PULL.get(strategy)
+
+
+def negligible_pull(force, pure_pull):
+    """Whether a pull ``force`` (N) is below :data:`NEGLIGIBLE_PULL` of ``pure_pull`` F_0 (N); arrays too.
+
+    Examples
+    --------
+    >>> bool(negligible_pull(7.03e-5, 8.175)), bool(negligible_pull(0.02, 8.175))
+    (True, False)
+    """
+    return np.asarray(force) < NEGLIGIBLE_PULL * np.asarray(pure_pull)
 
 
 @dataclass(frozen=True, eq=False)
@@ -208,7 +264,17 @@ def strategy_candidates(m: CropModels, strategies: str = "all") -> tuple[Strateg
             wrench = np.array([0.0, 0.0, -w.pure_axial_force, 0.0, 0.0, 0.0])
             out.append(StrategyScore(name, wrench, AXIAL_COMPONENTS, False, False, note=w.reason))
         elif w.mode == name:
-            out.append(StrategyScore(name, w.wrench, AXIAL_COMPONENTS, True, True))
+            target = _pull_dropped(name, w, out, joint)
+            if target is None:
+                out.append(StrategyScore(name, w.wrench, AXIAL_COMPONENTS, True, True))
+            else:
+                why = (
+                    f"its pull, F = {w.F:.3g} N, is {w.F / w.pure_axial_force:.2g} of the pull that "
+                    f"alone fails the stem (below {NEGLIGIBLE_PULL:g}): the {target} task"
+                )
+                out.append(
+                    StrategyScore(name, w.wrench, AXIAL_COMPONENTS, True, False, target, why)
+                )
         else:
             like = str(_AXIAL_MODE.get(w.mode or "", w.mode))
             why = f"its cheapest load is the {like} (the {like} task)"
@@ -218,7 +284,39 @@ def strategy_candidates(m: CropModels, strategies: str = "all") -> tuple[Strateg
                 out.append(StrategyScore(name, w.wrench, "moment", True, True, note=why))
             else:
                 out.append(StrategyScore(name, w.wrench, AXIAL_COMPONENTS, True, False, like, why))
+    return _follow_same_as(out)
+
+
+def _follow_same_as(scores) -> tuple[StrategyScore, ...]:
+    """Each ``same_as`` pointed on to a scored task: a strategy whose optimum is another's that a
+    negligible pull made the task of a third (the tomato's bend_twist_and_pull, whose optimum is
+    its bend_and_pull, is the bend task)."""
+    by_name = {s.strategy: s for s in scores}
+    out = []
+    for s in scores:
+        seen = {s.strategy}
+        while s.same_as in by_name and not by_name[s.same_as].scored:
+            nxt = by_name[s.same_as]
+            if nxt.same_as is None or nxt.same_as in seen:
+                break
+            seen.add(nxt.same_as)
+            s = replace(s, same_as=nxt.same_as, note=f"{s.note}; {nxt.strategy}: {nxt.note}")
+        out.append(s)
     return tuple(out)
+
+
+def _pull_dropped(name: str, w, scores, joint: bool) -> str | None:
+    """The scored task a strategy with a negligible pull is reported as (None: its own task)."""
+    reduced = without_pull(name, joint)
+    if reduced is None or not negligible_pull(w.F, w.pure_axial_force):
+        return None
+    by_name = {s.strategy: s for s in scores}
+    target = by_name.get(reduced)
+    if target is None or not target.feasible:
+        return None
+    if target.scored:
+        return target.strategy
+    return target.same_as if target.same_as in by_name and by_name[target.same_as].scored else None
 
 
 def paper_strategies(m: CropModels, loads=None) -> tuple[StrategyScore, ...]:
