@@ -63,13 +63,24 @@ def fruit_weight(m, g=9.81) -> float:
 def test_the_scene_scores_the_plans_strategies_with_their_rows(name, strategies):
     m = models.crop_models(ROWS[name].validate())
     plan = {s.strategy: s for s in strategy_candidates(m, strategies) if s.scored}
-    mine = models.scored_strategy_tasks(m.params, m.task, strategies)
-    assert list(mine) == list(plan)
+    given = spn.scene_tasks_of(strategy_candidates(m, strategies))
+    failure = fp.scene_failure(isolated(m), m, strategies, given)
+    assert list(failure.strategies) == list(plan)
     for k, s in plan.items():
-        assert np.array_equal(mine[k].wrench, s.wrench)
-        assert (mine[k].components, mine[k].feasible) == (s.components, s.feasible)
-    failure = fp.scene_failure(isolated(m), m, strategies)
-    assert failure.components == {k: s.components for k, s in plan.items()}
+        assert np.array_equal(failure.strategies[k], s.wrench)
+        assert (failure.components[k], failure.feasible[k]) == (s.components, s.feasible)
+    # the scene's own choice (no plan given, or at a peduncle): each task is the row's load of
+    # its stem model, with the force row prescribed exactly when it pulls
+    loads = strategy_loads(m.params)
+    joint = m.params.failure_model == "abscission"
+    for k, t in models.scored_strategy_tasks(m.params, m.task, strategies).items():
+        assert t.components == ("axial_moment" if t.wrench[2] else "moment")
+        if k in ("bend", "twist", "bend+twist") and not joint:
+            assert np.array_equal(t.wrench, models.strategy_tasks(m.task)[k])
+        elif t.feasible:
+            assert np.array_equal(
+                t.wrench, loads[{"bend+twist": "bend_and_twist"}.get(k, k)].wrench
+            )
 
 
 @pytest.mark.parametrize("name", sorted(ROWS))

@@ -51,7 +51,7 @@ from ..grasping.wrench_space import GraspWrenchSpace, grasp_wrench_space
 from ..robots.arm import ArmCheck, ArmFeasibility, arm_feasibility
 from ..robots.grippers import gripper_robot
 from ..robots.models import grasp_frame_from_contacts, load_robot
-from .scene_plan import ScenePlan, plan_strategy_in_scene
+from .scene_plan import ScenePlan, plan_strategy_in_scene, scene_tasks_of
 from .sensitivity import SensitivityOptions, flip_warnings, plan_sensitivity
 from .strategies import (
     PAPER_LOADS,
@@ -375,7 +375,8 @@ def plan_harvest(
     scene_result = None
     if arm and scene:  # the scene, its filters and the Monte Carlo
         try:
-            scene_result = plan_strategy_in_scene(m, rec.strategy, p.scene, None, strategies)
+            own = scene_tasks_of(ranked)  # the plan's scored tasks, at the pedicel as they are
+            scene_result = plan_strategy_in_scene(m, rec.strategy, p.scene, None, strategies, own)
         except Exception as exc:  # one section of the report; say why it is missing
             unavailable["scene"] = f"{type(exc).__name__}: {exc}"
     sens = None

@@ -26,7 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..core.config import work_size
-from ..crop.models import CropModels
+from ..crop.models import CropModels, StrategyTask
 from ..grasping.planner import QualityMap
 from ..robots.grippers import GripperSpec, gripper_robot
 from ..scene.collisions import (
@@ -46,7 +46,14 @@ from ..scene.uncertainty import (
     task_subset,
 )
 
-__all__ = ["ScenePlan", "SceneRun", "plan_in_scene", "plan_strategy_in_scene", "RULES"]
+__all__ = [
+    "ScenePlan",
+    "SceneRun",
+    "plan_in_scene",
+    "plan_strategy_in_scene",
+    "scene_tasks_of",
+    "RULES",
+]
 
 RULES = {
     "plan": "the harvest plan's recommended strategy",
@@ -213,6 +220,7 @@ def plan_strategy_in_scene(
     scene_file=None,
     run: SceneRun | None = None,
     strategies: str = "all",
+    tasks: dict | None = None,
 ) -> ScenePlan:
     """:func:`plan_in_scene` with P(success) and the recommendation of one ``strategy``.
 
@@ -222,7 +230,9 @@ def plan_strategy_in_scene(
     strategy with the largest nominal ratio, the reach check walks that strategy's survivors,
     and the recommendation is its most successful survivor.  A strategy that has no task at the
     scene's failure point (it does not fail that section within Δ and Θ) or no survivor gives
-    no recommendation, with the reason in :attr:`ScenePlan.note`.
+    no recommendation, with the reason in :attr:`ScenePlan.note`.  ``tasks``: the plan's scored
+    tasks (name -> :class:`fracgrasp.crop.models.StrategyTask`, :func:`scene_tasks_of`), taken as
+    they are at a pedicel (:func:`fracgrasp.scene.failure_point.scene_failure`).
     """
     run = SceneRun() if run is None else run
     p = m.params
@@ -233,7 +243,7 @@ def plan_strategy_in_scene(
         else scene_from_dict({"name": "isolated"}, target)
     )
     spec = m.gripper
-    failure = scene_failure(plant, m, strategies)
+    failure = scene_failure(plant, m, strategies, tasks)
     qm, grasped, _ = scene_map(
         plant, failure, m.friction.model, m.finger_force_limit, p.map_positions, p.map_orientations
     )
@@ -271,6 +281,16 @@ def plan_strategy_in_scene(
     robust = crop_sampling(m, plant, sampled).robust_map(u, mc)
     allowed = filt.ok if strategy is None else filt.ok[..., [names.index(strategy)]]
     return ScenePlan(plant, spec, failure, qm, filt, robust, robust.recommend(ok=allowed), strategy)
+
+
+def scene_tasks_of(scores) -> dict[str, StrategyTask]:
+    """The scored strategies of a plan (:class:`fracgrasp.harvest.strategies.StrategyScore`, e.g.
+    :attr:`fracgrasp.harvest.plan.HarvestPlan.strategies`) as the scene's tasks."""
+    return {
+        s.strategy: StrategyTask(np.asarray(s.wrench, dtype=float), s.components, s.feasible)
+        for s in scores
+        if s.scored
+    }
 
 
 def _check(p) -> CollisionCheck:

@@ -387,7 +387,9 @@ def failure_section(scene: Scene, p: CropParameters) -> CropParameters:
     )
 
 
-def scene_failure(scene: Scene, m: CropModels, strategies: str = "all") -> SceneFailure:
+def scene_failure(
+    scene: Scene, m: CropModels, strategies: str = "all", tasks: dict | None = None
+) -> SceneFailure:
     """The failure tasks of a crop row in a scene: at O (pedicel) or O₂ (peduncle, the whole truss).
 
     ``m`` is the row's :class:`fracgrasp.crop.models.CropModels`: at the pedicel its eq. (9)
@@ -395,24 +397,34 @@ def scene_failure(scene: Scene, m: CropModels, strategies: str = "all") -> Scene
     motion limits are kept and the section and beam length are the peduncle's (assumption:
     the peduncle is the same tissue as the pedicel; give the crop row the peduncle's
     strength otherwise), see :func:`row_failure`.  ``strategies``: ``'all'`` (every strategy
-    the harvest plan scores, with the pulls) or ``'paper'`` (bend, twist, eq. 9).
+    the harvest plan scores, with the pulls) or ``'paper'`` (bend, twist, eq. 9).  ``tasks``
+    (name -> :class:`fracgrasp.crop.models.StrategyTask`), the harvest plan's scored tasks, are
+    taken as they are at a pedicel (the scene then scores exactly the plan's strategies, whatever
+    rule chose them); None, or at a peduncle (another section), they are
+    :func:`fracgrasp.crop.models.scored_strategy_tasks` of the section.
     """
-    return row_failure(scene, m.params, m.task, strategies)
+    return row_failure(scene, m.params, m.task, strategies, tasks)
 
 
 def row_failure(
-    scene: Scene, p: CropParameters, task: TaskResult | None = None, strategies: str = "all"
+    scene: Scene,
+    p: CropParameters,
+    task: TaskResult | None = None,
+    strategies: str = "all",
+    tasks: dict | None = None,
 ) -> SceneFailure:
     """:func:`scene_failure` of a bare crop row ``p`` (a Monte Carlo sample's scaled row).
 
     ``task`` is the row's eq. (9) task when already solved (used at the pedicel only); None
-    solves it (:func:`fracgrasp.crop.models.failure_task`).
+    solves it (:func:`fracgrasp.crop.models.failure_task`).  ``tasks``: see :func:`scene_failure`.
     """
     q = failure_section(scene, p)
     if q is not p:
-        task = None
+        task, tasks = None, None
     task = failure_task(q) if task is None else task
-    specs: dict[str, StrategyTask] = scored_strategy_tasks(q, task, strategies)
+    specs: dict[str, StrategyTask] = (
+        scored_strategy_tasks(q, task, strategies) if tasks is None else dict(tasks)
+    )
     beam = {n: s.wrench for n, s in specs.items()}
     comps = {n: s.components for n, s in specs.items()}
     tasks = scene_tasks(scene, beam, comps)
