@@ -9,11 +9,15 @@ sees 500 distinct projected sets with 60 directions each.
   the support-function path: per set, the two polygons' edges, the facet normals of edge
   pairs scaled by ``1 / h``, the polygons' planes; per direction, ``a_j . d`` and the running
   maximum over the facets.  Per wrench: ``set_flops * sets / wrenches + direction_flops``.
+  The count assumes ``V_i V_j / 2`` facets per set; the map's sets have fewer (counted here from
+  Qhull's facets of each sum), so the benchmark also gives the limit of the flops executed.
 * **flop rate** -- one core's, measured in this run: the best of ``--repeat`` numpy matmuls of
-  two ``--matmul``-square float64 matrices (``2 n^3`` flops; run with ``OMP_NUM_THREADS=1``,
-  else it is the BLAS's threads' rate).
+  two ``--matmul``-square float64 matrices (``2 n^3`` flops).
 * **the limit** -- flops per wrench at that rate; every time below is also given as a multiple
-  of it.  Times are the best of ``--repeat``:
+  of it.  Every time here, the matmul's too, is CPU time (``time.process_time``: all threads,
+  none of the time another process has the core, which on the shared 2-core machine made the
+  wall-clock flop rate swing from 18 to 48 GFlop/s between runs).  Times are the best of
+  ``--repeat`` (``support_reach``: of ``4 --repeat``):
 
   - ``support_reach`` -- :func:`fracgrasp.grasping.engine.support_reach` on the points and
     directions the engine passes it (recorded from one engine call), on the compiled path
@@ -30,12 +34,14 @@ HiGHS on ``--lp-subset`` candidates.  Exit status 1 if they differ beyond 1e-9::
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import sys
 import time
 from pathlib import Path
 
 import numpy as np
+from scipy.spatial import ConvexHull
 
 import fracgrasp as fg
 from fracgrasp.grasping import engine, kernels
@@ -54,9 +60,9 @@ def flop_rate(n: int, repeat: int) -> float:
 
 
 def _timed(fn):
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     out = fn()
-    return time.perf_counter() - t0, out
+    return time.process_time() - t0, out
 
 
 def _on_path(compiled: bool, fn, repeat: int):
@@ -91,6 +97,20 @@ def recorded_support_inputs(grasps, R, t):
     return points, directions, data
 
 
+def facets_per_set(points) -> float:
+    """Mean number of facets of the sets' Minkowski sums ``sum_i conv{0, X_i}`` (Qhull, coplanar
+    triangles merged by their rounded planes): the facets the support functions keep."""
+    counts = []
+    for g in range(points[0].shape[0]):
+        total = np.zeros((1, 3))
+        for p in points:
+            total = (total[:, None, :] + np.vstack([np.zeros(3), p[g]])[None]).reshape(-1, 3)
+        eq = ConvexHull(total).equations
+        eq = eq / np.abs(eq[:, 3:]).clip(1e-300)
+        counts.append(len(np.unique(np.round(eq, 6), axis=0)))
+    return float(np.mean(counts))
+
+
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=5, help="repetitions of each timing (best kept)")
@@ -116,11 +136,21 @@ def main(argv=None) -> None:
         f"{set_flops} flops per set + {dir_flops} per direction = {per_wrench:.0f} flops per "
         f"wrench; limit {limit_us * 1e3:.1f} ns per wrench"
     )
+    n_fac = facets_per_set(points)
+    counted_facets = dir_flops // 6  # support_flops: 6 flops per facet and direction
+    executed = per_wrench - dir_flops + 6 * 4 * math.ceil(n_fac / 4)  # facets padded to fours
+    limit_exec_us = executed / rate * 1e6
+    print(
+        f"facets per set: {n_fac:.1f} on average (Qhull), {counted_facets} counted; the flops "
+        f"executed are about {executed:.0f} per wrench, limit {limit_exec_us * 1e3:.1f} ns"
+    )
     paths = [True, False] if kernels.numba is not None else [False]
     rows, answers = [], {}
     for compiled in paths:
         name = "numba" if compiled else "numpy"
-        t_s, s = _on_path(compiled, lambda: engine.support_reach(points, dirs, data), args.repeat)
+        t_s, s = _on_path(
+            compiled, lambda: engine.support_reach(points, dirs, data), 4 * args.repeat
+        )
         t_b, res = _on_path(
             compiled,
             lambda: engine.max_wrench_batch(grasps, (R, t), TASKS, "moment"),
@@ -129,10 +159,13 @@ def main(argv=None) -> None:
         answers[name] = (s, res.values)
         for what, sec in (("support_reach", t_s), ("max_wrench_batch", t_b)):
             us = sec / n_wrench * 1e6
-            rows.append((name, what, sec, us, us / limit_us, res.method))
-    print(f"{'path':<6} {'timed':<17} {'s':>8} {'us/wrench':>10} {'x limit':>8}  method")
-    for name, what, sec, us, mult, method in rows:
-        print(f"{name:<6} {what:<17} {sec:8.4f} {us:10.3f} {mult:8.1f}  {method}")
+            rows.append((name, what, sec, us, us / limit_us, us / limit_exec_us, res.method))
+    print(
+        f"{'path':<6} {'timed':<17} {'CPU s':>8} {'us/wrench':>10} {'x limit':>8} "
+        f"{'x executed':>10}  method"
+    )
+    for name, what, sec, us, mult, mult_exec, method in rows:
+        print(f"{name:<6} {what:<17} {sec:8.4f} {us:10.3f} {mult:8.1f} {mult_exec:10.1f}  {method}")
     worst = 0.0
     if len(answers) == 2:
         for k in range(2):

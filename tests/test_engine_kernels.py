@@ -50,7 +50,7 @@ def test_warm_loads_every_kernel():
     if kernels.numba is not None:
         assert all(
             f.signatures
-            for f in (kernels.simplex_solve, kernels.planar_inverse_reach, kernels.thin_normals)
+            for f in (kernels.simplex_solve, kernels.planar_reach, kernels.thin_normals)
         )
 
 
@@ -109,3 +109,56 @@ def test_compiled_support_reach_on_two_squares_gives_the_box(monkeypatch):
     fast, slow = _both_paths(monkeypatch, lambda: support_reach(pts, D))
     assert fast[0] == pytest.approx([1.0, 2.0, 1.0, 1.0], rel=1e-12)
     assert _rel(fast, slow) <= 1e-12
+
+
+@needs_numba
+def test_compiled_support_reach_beyond_one_scratch_row_of_directions(monkeypatch):
+    """More directions per set than a scratch row holds (``kernels.ROW``): the box's reach along
+    each of 600 random directions is ``1 / max_c |d_c| / half-width_c``, its closed form."""
+    sq = np.array([[1, 1, 0], [1, -1, 0], [-1, 1, 0], [-1, -1, 0]], dtype=float)
+    pts = [sq[None], sq[None][:, :, [2, 0, 1]]]
+    D = np.random.default_rng(3).normal(size=(1, 2 * kernels.ROW + 88, 3))
+    fast, slow = _both_paths(monkeypatch, lambda: support_reach(pts, D))
+    box = 1.0 / np.max(np.abs(D[0]) / np.array([1.0, 2.0, 1.0]), axis=1)
+    assert fast[0] == pytest.approx(box, rel=1e-12)
+    assert _rel(fast, slow) <= 1e-12
+
+
+@needs_numba
+def test_compiled_support_reach_sends_3d_sets_to_the_numpy_path(monkeypatch):
+    """A batch with planar sets and one 3-D set (a square and a tetrahedron): the compiled path
+    answers the planar ones itself and the 3-D one as the numpy path does; the cube
+    ``[-1, 1]^3`` (three squares) is the closed form of one planar set."""
+    sq = np.array([[1, 1, 0], [1, -1, 0], [-1, 1, 0], [-1, -1, 0]], dtype=float)
+    tet = np.array([[1.0, 0, 0], [0, 1.0, 0], [0, 0, 1.0], [-1.0, -1.0, -1.0]])
+    a = np.stack([sq, sq, sq])
+    b = np.stack([sq[:, [2, 0, 1]], tet, sq[:, [2, 0, 1]]])
+    c = np.stack([sq[:, [1, 2, 0]], sq[:, [1, 2, 0]], sq[:, [1, 2, 0]]])
+    D = np.random.default_rng(4).normal(size=(3, 7, 3))
+    fast, slow = _both_paths(monkeypatch, lambda: support_reach([a, b, c], D))
+    assert _rel(fast, slow) <= 1e-12
+    cube = 1.0 / np.max(np.abs(D[0]) / 2.0, axis=1)  # three unit squares: [-2, 2]^3
+    assert fast[0] == pytest.approx(cube, rel=1e-12)
+    assert np.all(np.isfinite(fast[1]))
+
+
+@needs_numba
+def test_compiled_support_functions_do_not_flip_under_round_off(monkeypatch):
+    """Every point of a two-contact map moved by 1e-12 relative (far beyond round-off, far below
+    the 1e-9 tolerances of the kept edges, facets and flat sets): the answers move by no more
+    than a few times that on both paths, and no answer turns infinite or NaN."""
+    g = sphere_grasp(2)
+    R, t = sphere_placements(8)
+    D = np.random.default_rng(6).normal(size=(40, 6))
+    base = _both_paths(
+        monkeypatch, lambda: max_wrench_batch(g, (R, t), D, "moment", method="support").values
+    )
+    rng = np.random.default_rng(7)
+    R2 = R * (1 + 1e-12 * rng.normal(size=R.shape))
+    t2 = t * (1 + 1e-12 * rng.normal(size=t.shape))
+    moved = _both_paths(
+        monkeypatch, lambda: max_wrench_batch(g, (R2, t2), D, "moment", method="support").values
+    )
+    for before, after in zip(base, moved, strict=True):
+        assert np.all(np.isfinite(before)) and np.count_nonzero(before) >= before.size // 2
+        assert _rel(after, before) <= 1e-10

@@ -216,17 +216,49 @@ def support_reach(points, directions, data: SupportEdges | None = None) -> np.nd
     >>> support_reach(pts, np.array([[[1.0, 0, 0], [0, 1.0, 0], [1.0, 1.0, 1.0]]])).round(12)
     array([[1., 2., 1.]])
     """
-    pts = [np.concatenate([np.zeros((p.shape[0], 1, 3)), p], axis=1) for p in points]
     if data is None:
-        data = support_edges([p[0, 1:].T for p in pts])
+        data = support_edges([p[0].T for p in points])
     D = np.asarray(directions, dtype=float)
+    if _compiled(data):
+        return _compiled_reach(points, D, data)
+    return _numpy_reach(points, D, data)
+
+
+def _compiled(data: SupportEdges) -> bool:
+    """True when the compiled support functions serve these sets (numba, pyramids of at most
+    ``kernels.ROW`` edges per contact)."""
+    return kernels.enabled() and max((len(e) for e in data.edges), default=0) <= kernels.ROW
+
+
+def _compiled_reach(points, D, data: SupportEdges) -> np.ndarray:
+    """:func:`support_reach` on the compiled path: :func:`fracgrasp.grasping.kernels.planar_reach`
+    does the planes, the flat-sum check, the facets and their maximum of every set whose
+    contacts are planar (the computation of :func:`_planar_polar`, one set at a time, with no
+    temporaries beyond its inputs, so in one call); the other sets take the numpy path."""
+    G, n_c, V = points[0].shape[0], len(points), 1 + max(p.shape[1] for p in points)
+    P = np.zeros((G, n_c, V, 3))  # the origin first; a shorter contact repeats it (no new hull)
+    for m, p in enumerate(points):
+        P[:, m, 1 : 1 + p.shape[1]] = p
+    E = max(len(e) for e in data.edges)
+    edges = np.zeros((n_c, E, 2), dtype=np.int64)
+    for m, e in enumerate(data.edges):
+        edges[m, : len(e)] = e
+    n_edges = np.array([len(e) for e in data.edges], dtype=np.int64)
+    s, planar = kernels.planar_reach(P, edges, n_edges, np.ascontiguousarray(D), SPAN_TOL)
+    if not planar.all():
+        rest = ~planar
+        s[rest] = _numpy_reach([p[rest] for p in points], D[rest], data)
+    return s
+
+
+def _numpy_reach(points, D, data: SupportEdges) -> np.ndarray:
+    """:func:`support_reach` on the numpy path, in chunks of grasps that bound its temporaries."""
+    pts = [np.concatenate([np.zeros((p.shape[0], 1, 3)), p], axis=1) for p in points]
     out = np.empty(D.shape[:2])
     G = D.shape[0]
     verts = [p.shape[1] for p in pts]  # a planar contact keeps ~one edge per vertex
     pairs = sum(verts[i] * verts[j] for i in range(len(verts)) for j in range(i + 1, len(verts)))
     per_grasp = 2 * max(pairs, 1) * (sum(verts) + D.shape[1])
-    if kernels.enabled():  # the compiled loops keep no temporaries per facet: inputs only
-        per_grasp = 8 * (sum(verts) + D.shape[1])
     step = max(1, simplex.CHUNK_ELEMENTS // max(per_grasp, 1))
     for lo in range(0, G, step):
         sl = slice(lo, min(G, lo + step))
@@ -235,48 +267,23 @@ def support_reach(points, directions, data: SupportEdges | None = None) -> np.nd
 
 
 def _support_chunk(pts, D, data) -> np.ndarray:
-    if kernels.enabled():
-        return _compiled_chunk(pts, D, data)
     planes = [_plane(p) for p in pts]
-    if all(pl is not None for pl in planes):  # point contacts seen through the moments
-        polar = _planar_polar(pts, data, planes)
-        keep = np.any(polar != 0, axis=1)  # facets only (about half the edge pairs)
-        K = max(int(keep.sum(axis=1).max()), 1)
-        order = np.argsort(~keep, axis=1, kind="stable")[:, :K]
-        inv = np.max(D @ np.take_along_axis(polar, order[:, None, :], axis=2), axis=2)
-    else:
-        inv = _generic_inverse_reach(pts, D, data)
+    if not all(pl is not None for pl in planes):
+        return _reach_of(_generic_inverse_reach(pts, D, data), pts)
+    polar = _planar_polar(pts, data, planes)  # point contacts seen through the moments
+    keep = np.any(polar != 0, axis=1)  # facets only (about half the edge pairs)
+    K = max(int(keep.sum(axis=1).max()), 1)
+    order = np.argsort(~keep, axis=1, kind="stable")[:, :K]
+    inv = np.max(D @ np.take_along_axis(polar, order[:, None, :], axis=2), axis=2)
+    return _reach_of(inv, pts)
+
+
+def _reach_of(inv, pts) -> np.ndarray:
+    """``s = 1 / inv`` (``inf`` where no facet faces the direction), NaN for a flat sum."""
     with np.errstate(divide="ignore"):
         s = np.where(inv > 0, 1.0 / inv, np.inf)
     allp = np.concatenate(pts, axis=1)
     s[_off_plane(allp, _flattest(allp))] = np.nan  # a flat sum: the caller decides
-    return s
-
-
-def _compiled_chunk(pts, D, data: SupportEdges) -> np.ndarray:
-    """:func:`_support_chunk` on the compiled path: the planes and the flat-sum check by
-    :func:`fracgrasp.grasping.kernels.thin_normals`, the facets and their maximum by
-    :func:`fracgrasp.grasping.kernels.planar_inverse_reach` (one set at a time, the computation of
-    :func:`_planar_polar`); sets that are not all planar go to the numpy candidates."""
-    G, n_c, V = pts[0].shape[0], len(pts), max(p.shape[1] for p in pts)
-    P = np.zeros((G, n_c, V, 3))
-    for m, p in enumerate(pts):  # a shorter contact repeats its origin (no new hull, no new max)
-        P[:, m, : p.shape[1]] = p
-    normals, planar = kernels.thin_normals(P.reshape(G * n_c, V, 3), SPAN_TOL)
-    if planar.all():
-        E = max(len(e) for e in data.edges)
-        edges = np.zeros((n_c, E, 2), dtype=np.int64)
-        for m, e in enumerate(data.edges):
-            edges[m, : len(e)] = e
-        n_edges = np.array([len(e) for e in data.edges], dtype=np.int64)
-        planes = normals.reshape(G, n_c, 3)
-        inv = kernels.planar_inverse_reach(P, edges, n_edges, planes, np.ascontiguousarray(D))
-        inv = np.where(np.isneginf(inv), 0.0, inv)
-    else:
-        inv = _generic_inverse_reach(pts, D, data)
-    with np.errstate(divide="ignore"):
-        s = np.where(inv > 0, 1.0 / inv, np.inf)
-    s[kernels.thin_normals(P.reshape(G, n_c * V, 3), SPAN_TOL)[1]] = np.nan  # a flat sum
     return s
 
 

@@ -10,13 +10,15 @@ once more, one LP or one projected set at a time, as plain loops that numba comp
   Gaussian elimination instead of LAPACK), so both paths return the same numbers to round-off
   (1e-15 relative on the benchmarks, 1e-12 by test) and, like it, leave to HiGHS every LP they
   cannot certify.
-* :func:`planar_inverse_reach` -- the support-function ray shooting of
+* :func:`planar_reach` -- the support-function ray shooting of
   :func:`fracgrasp.grasping.engine.support_reach` for sums of planar polygons (point contacts
-  seen through their moments, or forces of coplanar pads): per set, the polygon edges, the
-  facet normals of edge pairs scaled by ``1 / h(a)`` (the polar points), and
-  ``1 / s(d) = max_j a_j . d / h(a_j)`` per direction, without the ``(G, n_d, J)`` temporaries of
-  the numpy path; :func:`thin_normals` gives the planes and the flat-sum check that the numpy
-  path takes from a 3 x 3 eigendecomposition per set.
+  seen through their moments, or forces of coplanar pads), fused per set: the planes and the
+  flat-sum check (:func:`thin_normals`' rule, which stands for the numpy path's 3 x 3
+  eigendecomposition), the polygon edges, the facet normals of edge pairs scaled by ``1 / h(a)``
+  (the polar points) and ``s(d) = 1 / max_j a_j . d / h(a_j)`` per direction, without the
+  ``(G, n_d, J)`` temporaries of the numpy path.  Its loops are laid out for LLVM's vectoriser
+  (scratch rows at constant distances, branch-free compaction, four facets per pass over the
+  directions) and compiled without fast-math, so every decision is the written arithmetic's.
 
 numba is the optional dependency ``fast`` (``pip install fracgrasp[fast]``).  Without it, or with
 the environment variable ``FRACGRASP_NUMBA=0``, :func:`enabled` is False and the engine takes its
@@ -36,7 +38,7 @@ try:
 except ImportError:  # the optional dependency ``fast``: the numpy path serves
     numba = None  # type: ignore[assignment]
 
-__all__ = ["enabled", "planar_inverse_reach", "simplex_solve", "thin_normals", "warm"]
+__all__ = ["ROW", "enabled", "planar_reach", "simplex_solve", "thin_normals", "warm"]
 
 ENV_SWITCH = "FRACGRASP_NUMBA"
 """Environment variable: ``0`` sends the engine down its numpy path even when numba is installed."""
@@ -64,9 +66,10 @@ def warm() -> float:
     d = np.array([[0.6, 0.8, 0.0]])
     simplex_solve(W, A, np.ones((1, 2)), np.zeros((1, 2), dtype=np.int64), d, 20, 1e-9)
     P = rng.normal(size=(1, 2, 4, 3))
-    planes, _ = thin_normals(P.reshape(2, 4, 3), 1e-9)
+    P[..., 2] = 0.0  # two planar contacts (one plane: a flat sum, answered NaN)
+    thin_normals(P.reshape(2, 4, 3), 1e-9)
     edges = np.array([[[0, 1], [1, 2], [2, 3], [3, 0]]] * 2, dtype=np.int64)
-    planar_inverse_reach(P, edges, np.array([4, 4]), planes.reshape(1, 2, 3), d[None])
+    planar_reach(P, edges, np.array([4, 4]), d[None], 1e-9)
     return time.perf_counter() - t0
 
 
@@ -76,23 +79,6 @@ def _jit(fn):
     if numba is None:
         return fn
     return numba.njit(cache=True, nogil=True)(fn)
-
-
-def _jit_vector(fn):
-    """:func:`_jit` with the fast-math flags that let LLVM vectorise a maximum of dot products
-    (reassociation and fused multiply-adds: round-off of ~1e-16, the inputs being finite)."""
-    if numba is None:
-        return fn
-    return numba.njit(cache=True, nogil=True, fastmath=True)(fn)
-
-
-@_jit_vector
-def _max_polar(polar, J, d0, d1, d2):  # pragma: no cover - compiled
-    """``max_k polar[:, k] . d`` over the first ``J`` columns of ``polar`` (3, cap)."""
-    best = -np.inf
-    for k in range(J):
-        best = max(best, polar[0, k] * d0 + polar[1, k] * d1 + polar[2, k] * d2)
-    return best
 
 
 @_jit
@@ -331,125 +317,63 @@ def simplex_solve(W, A, b, idx, d, max_pivots, tol_pivot):  # pragma: no cover -
     return s, status
 
 
-@_jit
-def _max_dot(P, n, skip_a, skip_b):  # pragma: no cover - compiled
-    """``sum_m max_k n . P[m, k]`` over the contacts ``m`` other than ``skip_a``, ``skip_b``
-    (``P`` (n_c, V, 3), vertex 0 the origin, so each term is at least 0)."""
-    h = 0.0
-    for m in range(P.shape[0]):
-        if m == skip_a or m == skip_b:
-            continue
-        top = -np.inf
-        for k in range(P.shape[1]):
-            top = max(top, n[0] * P[m, k, 0] + n[1] * P[m, k, 1] + n[2] * P[m, k, 2])
-        h = h + top
-    return h
+# -- the planar support functions ------------------------------------------------------------------
+# The loops below keep their per-edge and per-direction values in rows of one scratch vector ``S``
+# of width ROW, ``S[row * ROW + q]``: every access of a loop over ``q`` then sits at a constant
+# distance from every other, so LLVM vectorises the loop without runtime alias checks (separate
+# arrays, or rows of a 2-D array of run-time width, left the loops scalar).  No fast-math flag is
+# set: every operation is IEEE in the written order, so each decision (an edge kept, a facet, a
+# flat set) is the one the written arithmetic makes, the same in every run.
+ROW = 256
+"""Width of a scratch row: the most pyramid edges per contact (``2 n_s``, so ``n_s <= 128``) that
+:func:`planar_reach` takes; the engine sends larger pyramids down the numpy path."""
+
+# rows of the polygon stage, per contact (the first nine are what it keeps, compacted)
+_V0, _V1, _V2, _S0, _S1, _S2, _N0, _N1, _N2, _OFF, _HI, _LO, _OK, _IDX = range(14)
+# rows of the edge-pair stage: contact j's kept edges (rows 0-8 as above), then per pair
+_A0, _A1, _A2, _H, _PAIR_OK, _ACC, _TOP = range(14, 21)
+# rows of the direction stage
+_D0, _D1, _D2, _BEST = range(21, 25)
+_N_ROWS = 25
 
 
 @_jit
-def _polygon(P, m, edges, n_edges, plane, out):  # pragma: no cover - compiled
-    """Edges of contact ``m``'s planar image polygon (``_polygon_edges`` of the engine): writes
-    vectors, start points and outward normals of the kept edges into ``out[0]``, ``out[1]``,
-    ``out[2]`` (each (E, 3)), returns how many."""
-    vec, start, nu = out[0], out[1], out[2]
-    V = P.shape[1]
-    kept = 0
-    for e in range(n_edges):
-        a, b = edges[e, 0], edges[e, 1]
-        v0 = P[m, b, 0] - P[m, a, 0]
-        v1 = P[m, b, 1] - P[m, a, 1]
-        v2 = P[m, b, 2] - P[m, a, 2]
-        n0 = v1 * plane[2] - v2 * plane[1]
-        n1 = v2 * plane[0] - v0 * plane[2]
-        n2 = v0 * plane[1] - v1 * plane[0]
-        off = P[m, a, 0] * n0 + P[m, a, 1] * n1 + P[m, a, 2] * n2
-        hi, lo = -np.inf, np.inf
-        for k in range(V):
-            side = (n0 * P[m, k, 0] + n1 * P[m, k, 1] + n2 * P[m, k, 2]) - off
-            hi, lo = max(hi, side), min(lo, side)
-        tol = 1e-9 * max(hi, -lo)
-        inner = hi <= tol
-        if not (inner or lo >= -tol):
-            continue
-        sgn = 1.0 if inner else -1.0
-        vec[kept, 0], vec[kept, 1], vec[kept, 2] = v0, v1, v2
-        start[kept, 0], start[kept, 1], start[kept, 2] = P[m, a, 0], P[m, a, 1], P[m, a, 2]
-        nu[kept, 0], nu[kept, 1], nu[kept, 2] = sgn * n0, sgn * n1, sgn * n2
-        kept += 1
-    return kept
-
-
-@_jit
-def planar_inverse_reach(P, edges, n_edges, planes, D):  # pragma: no cover - compiled
-    """``1 / s(d)`` of sums of planar polygons ``conv{0, P[g, m, 1:]}`` for every direction.
-
-    Parameters
-    ----------
-    P : ndarray (G, n_c, V, 3)
-        Per set and contact, the points with the origin first (a contact with fewer points
-        repeats one of them: repeats change neither hulls nor maxima).
-    edges : ndarray of int64 (n_c, E, 2)
-        Per contact, the edges of the source pyramid (indices into ``P[g, m]``), padded.
-    n_edges : ndarray of int64 (n_c,)
-        How many rows of ``edges[m]`` are real.
-    planes : ndarray (G, n_c, 3)
-        Unit normal of each contact's plane (through the origin).
-    D : ndarray (G, n_d, 3)
-        Directions.
-
-    Returns
-    -------
-    ndarray (G, n_d)
-        ``max_j (a_j / h(a_j)) . d`` over the facets ``a_j`` of the sum (edge pairs pointing out
-        of both edges, and each polygon's own plane, both sides), as the engine's
-        ``_planar_polar`` scales them; ``-inf`` if there are none.
-    """
-    G, n_c, V, _ = P.shape
-    E = edges.shape[1]
-    n_d = D.shape[1]
-    out = np.empty((G, n_d))
-    buf = np.empty((n_c, 3, E, 3))  # per contact: kept edge vectors, start points, normals
-    vec, start, nu = buf[:, 0], buf[:, 1], buf[:, 2]
-    kept = np.empty(n_c, dtype=np.int64)
-    cap = n_c * (n_c - 1) // 2 * E * E + 2 * n_c
-    polar = np.empty((3, cap))
-    a = np.empty(3)
-    for g in range(G):
-        for m in range(n_c):
-            kept[m] = _polygon(P[g], m, edges[m], n_edges[m], planes[g, m], buf[m])
-        J = 0
-        for i in range(n_c):
-            for j in range(i + 1, n_c):
-                for p in range(kept[i]):
-                    for q in range(kept[j]):
-                        a[0] = vec[i, p, 1] * vec[j, q, 2] - vec[i, p, 2] * vec[j, q, 1]
-                        a[1] = vec[i, p, 2] * vec[j, q, 0] - vec[i, p, 0] * vec[j, q, 2]
-                        a[2] = vec[i, p, 0] * vec[j, q, 1] - vec[i, p, 1] * vec[j, q, 0]
-                        di = a[0] * nu[i, p, 0] + a[1] * nu[i, p, 1] + a[2] * nu[i, p, 2]
-                        dj = a[0] * nu[j, q, 0] + a[1] * nu[j, q, 1] + a[2] * nu[j, q, 2]
-                        si, sj = np.sign(di), np.sign(dj)
-                        if si == 0 or si != sj:
-                            continue
-                        a[0], a[1], a[2] = a[0] * si, a[1] * si, a[2] * si
-                        h = (
-                            a[0] * (start[i, p, 0] + start[j, q, 0])
-                            + a[1] * (start[i, p, 1] + start[j, q, 1])
-                            + a[2] * (start[i, p, 2] + start[j, q, 2])
-                        )
-                        if n_c > 2:
-                            h = h + _max_dot(P[g], a, i, j)
-                        h = max(h, 1e-300)
-                        polar[0, J], polar[1, J], polar[2, J] = a[0] / h, a[1] / h, a[2] / h
-                        J += 1
-            for sign in (1.0, -1.0):
-                for c in range(3):
-                    a[c] = sign * planes[g, i, c]
-                h = max(_max_dot(P[g], a, i, i), 1e-300)
-                polar[0, J], polar[1, J], polar[2, J] = a[0] / h, a[1] / h, a[2] / h
-                J += 1
-        for t in range(n_d):
-            out[g, t] = _max_polar(polar, J, D[g, t, 0], D[g, t, 1], D[g, t, 2])
-    return out
+def _thin_one(X, tol):  # pragma: no cover - compiled
+    """``(n0, n1, n2, planar)`` of one point set ``X`` (V, 3): see :func:`thin_normals`."""
+    V = X.shape[0]
+    scale, a, best = 0.0, 0, -1.0
+    for k in range(V):
+        nrm = X[k, 0] ** 2 + X[k, 1] ** 2 + X[k, 2] ** 2
+        if nrm > best:
+            best, a = nrm, k
+        for c in range(3):
+            scale = max(scale, abs(X[k, c]))
+    n0, n1, n2, big = 0.0, 0.0, 1.0, -1.0
+    for k in range(V):
+        c0 = X[a, 1] * X[k, 2] - X[a, 2] * X[k, 1]
+        c1 = X[a, 2] * X[k, 0] - X[a, 0] * X[k, 2]
+        c2 = X[a, 0] * X[k, 1] - X[a, 1] * X[k, 0]
+        size = c0 * c0 + c1 * c1 + c2 * c2
+        if size > big:
+            big, n0, n1, n2 = size, c0, c1, c2
+    length = np.sqrt(big)
+    if length <= 1e-300 or length <= 1e-12 * best:
+        # all on a line through the origin: planar; any normal to it will do
+        x0, x1, x2 = X[a, 0], X[a, 1], X[a, 2]
+        if abs(x0) <= abs(x1) and abs(x0) <= abs(x2):
+            n0, n1, n2 = 0.0, -x2, x1
+        elif abs(x1) <= abs(x2):
+            n0, n1, n2 = -x2, 0.0, x0
+        else:
+            n0, n1, n2 = -x1, x0, 0.0
+        length = np.sqrt(n0 * n0 + n1 * n1 + n2 * n2)
+        if length <= 1e-300:
+            n0, n1, n2, length = 0.0, 0.0, 1.0, 1.0
+    n0, n1, n2 = n0 / length, n1 / length, n2 / length
+    resid = 0.0
+    for k in range(V):
+        resid = max(resid, abs(n0 * X[k, 0] + n1 * X[k, 1] + n2 * X[k, 2]))
+    return n0, n1, n2, resid <= tol * max(scale, 1e-300)
 
 
 @_jit
@@ -468,42 +392,260 @@ def thin_normals(X, tol):  # pragma: no cover - compiled
     normals : ndarray (G, 3)
     planar : ndarray of bool (G,)
     """
-    G, V, _ = X.shape
+    G = X.shape[0]
     normals = np.zeros((G, 3))
     planar = np.zeros(G, dtype=np.bool_)
     for g in range(G):
-        scale, a, best = 0.0, 0, -1.0
-        for k in range(V):
-            nrm = X[g, k, 0] ** 2 + X[g, k, 1] ** 2 + X[g, k, 2] ** 2
-            if nrm > best:
-                best, a = nrm, k
-            for c in range(3):
-                scale = max(scale, abs(X[g, k, c]))
-        n0, n1, n2, big = 0.0, 0.0, 1.0, -1.0
-        for k in range(V):
-            c0 = X[g, a, 1] * X[g, k, 2] - X[g, a, 2] * X[g, k, 1]
-            c1 = X[g, a, 2] * X[g, k, 0] - X[g, a, 0] * X[g, k, 2]
-            c2 = X[g, a, 0] * X[g, k, 1] - X[g, a, 1] * X[g, k, 0]
-            size = c0 * c0 + c1 * c1 + c2 * c2
-            if size > big:
-                big, n0, n1, n2 = size, c0, c1, c2
-        length = np.sqrt(big)
-        if length <= 1e-300 or length <= 1e-12 * best:
-            # all on a line through the origin: planar; any normal to it will do
-            x0, x1, x2 = X[g, a, 0], X[g, a, 1], X[g, a, 2]
-            if abs(x0) <= abs(x1) and abs(x0) <= abs(x2):
-                n0, n1, n2 = 0.0, -x2, x1
-            elif abs(x1) <= abs(x2):
-                n0, n1, n2 = -x2, 0.0, x0
-            else:
-                n0, n1, n2 = -x1, x0, 0.0
-            length = np.sqrt(n0 * n0 + n1 * n1 + n2 * n2)
-            if length <= 1e-300:
-                n0, n1, n2, length = 0.0, 0.0, 1.0, 1.0
-        n0, n1, n2 = n0 / length, n1 / length, n2 / length
-        resid = 0.0
-        for k in range(V):
-            resid = max(resid, abs(n0 * X[g, k, 0] + n1 * X[g, k, 1] + n2 * X[g, k, 2]))
+        n0, n1, n2, planar[g] = _thin_one(X[g], tol)
         normals[g, 0], normals[g, 1], normals[g, 2] = n0, n1, n2
-        planar[g] = resid <= tol * max(scale, 1e-300)
     return normals, planar
+
+
+@_jit
+def _max_dot(Pg, a, skip_a, skip_b):  # pragma: no cover - compiled
+    """``sum_m max_k a . Pg[m, k]`` over the contacts ``m`` other than ``skip_a``, ``skip_b``
+    (``Pg`` (n_c, V, 3), vertex 0 the origin, so each term is at least 0)."""
+    h = 0.0
+    for m in range(Pg.shape[0]):
+        if m == skip_a or m == skip_b:
+            continue
+        top = -np.inf
+        for k in range(Pg.shape[1]):
+            top = max(top, a[0] * Pg[m, k, 0] + a[1] * Pg[m, k, 1] + a[2] * Pg[m, k, 2])
+        h = h + top
+    return h
+
+
+@_jit
+def _polygon(X, edges, n_edges, plane, S, out):  # pragma: no cover - compiled
+    """Edges of one contact's planar image polygon (``_polygon_edges`` of the engine).
+
+    ``X`` (V, 3) are the points (the origin first), ``edges[:n_edges]`` the source pyramid's.
+    An edge is kept when every point lies on one side of it within the plane (1e-9 of the
+    largest distance); its in-plane normal ``nu = v x plane`` is turned to point out.  Writes
+    the kept edges' vectors, start points and normals into rows 0-8 of ``out`` (9, E), compacted,
+    and returns how many."""
+    V = X.shape[0]
+    pl0, pl1, pl2 = plane[0], plane[1], plane[2]
+    for e in range(n_edges):
+        a, b = edges[e, 0], edges[e, 1]
+        x0, x1, x2 = X[a, 0], X[a, 1], X[a, 2]
+        v0, v1, v2 = X[b, 0] - x0, X[b, 1] - x1, X[b, 2] - x2
+        n0 = v1 * pl2 - v2 * pl1
+        n1 = v2 * pl0 - v0 * pl2
+        n2 = v0 * pl1 - v1 * pl0
+        S[_V0 * ROW + e], S[_V1 * ROW + e], S[_V2 * ROW + e] = v0, v1, v2
+        S[_S0 * ROW + e], S[_S1 * ROW + e], S[_S2 * ROW + e] = x0, x1, x2
+        S[_N0 * ROW + e], S[_N1 * ROW + e], S[_N2 * ROW + e] = n0, n1, n2
+        S[_OFF * ROW + e] = x0 * n0 + x1 * n1 + x2 * n2
+        S[_HI * ROW + e], S[_LO * ROW + e] = -np.inf, np.inf
+    for k in range(V):  # the side test, vectorised over the edges
+        x0, x1, x2 = X[k, 0], X[k, 1], X[k, 2]
+        for e in range(n_edges):
+            n_x = S[_N0 * ROW + e] * x0 + S[_N1 * ROW + e] * x1 + S[_N2 * ROW + e] * x2
+            side = n_x - S[_OFF * ROW + e]
+            hi, lo = S[_HI * ROW + e], S[_LO * ROW + e]
+            S[_HI * ROW + e] = side if side > hi else hi
+            S[_LO * ROW + e] = side if side < lo else lo
+    for e in range(n_edges):
+        hi, lo = S[_HI * ROW + e], S[_LO * ROW + e]
+        tol = 1e-9 * (hi if hi > -lo else -lo)
+        inner = hi <= tol  # every point behind nu: nu points out
+        valid = inner | (lo >= -tol)
+        sgn = 1.0 if inner else -1.0
+        S[_N0 * ROW + e] = sgn * S[_N0 * ROW + e]
+        S[_N1 * ROW + e] = sgn * S[_N1 * ROW + e]
+        S[_N2 * ROW + e] = sgn * S[_N2 * ROW + e]
+        S[_OK * ROW + e] = 1.0 if valid else 0.0
+    kept = 0
+    for e in range(n_edges):  # indices first: a compacting copy of nine rows stalled on stores
+        S[_IDX * ROW + kept] = e
+        kept += 1 if S[_OK * ROW + e] > 0.0 else 0
+    for r in range(9):
+        for t in range(kept):
+            out[r, t] = S[r * ROW + int(S[_IDX * ROW + t])]
+    return kept
+
+
+@_jit
+def _edge_pairs(S, K, Pi, p):  # pragma: no cover - compiled
+    """Facet normals of edge ``p`` of contact i (column ``p`` of ``Pi`` (9, E), as :func:`_polygon`
+    writes it) with each of the ``K`` kept edges of contact j (rows 0-8 of ``S``), vectorised over
+    them: ``a = e_i x e_j`` turned to point out of both edges (a facet when it does), and its
+    height ``a . (s_i + s_j)`` over the two edges' start points."""
+    vi0, vi1, vi2 = Pi[0, p], Pi[1, p], Pi[2, p]
+    si0, si1, si2 = Pi[3, p], Pi[4, p], Pi[5, p]
+    ni0, ni1, ni2 = Pi[6, p], Pi[7, p], Pi[8, p]
+    for q in range(K):
+        a0 = vi1 * S[_V2 * ROW + q] - vi2 * S[_V1 * ROW + q]
+        a1 = vi2 * S[_V0 * ROW + q] - vi0 * S[_V2 * ROW + q]
+        a2 = vi0 * S[_V1 * ROW + q] - vi1 * S[_V0 * ROW + q]
+        di = a0 * ni0 + a1 * ni1 + a2 * ni2
+        dj = a0 * S[_N0 * ROW + q] + a1 * S[_N1 * ROW + q] + a2 * S[_N2 * ROW + q]
+        neg = (di < 0) & (dj < 0)
+        facet = ((di > 0) & (dj > 0)) | neg
+        sgn = -1.0 if neg else 1.0
+        a0, a1, a2 = a0 * sgn, a1 * sgn, a2 * sgn
+        S[_A0 * ROW + q], S[_A1 * ROW + q], S[_A2 * ROW + q] = a0, a1, a2
+        S[_H * ROW + q] = (
+            a0 * (si0 + S[_S0 * ROW + q])
+            + a1 * (si1 + S[_S1 * ROW + q])
+            + a2 * (si2 + S[_S2 * ROW + q])
+        )
+        S[_PAIR_OK * ROW + q] = 1.0 if facet else 0.0
+
+
+@_jit
+def _others_height(Pg, i, j, S, K):  # pragma: no cover - compiled
+    """Add to the ``K`` heights of :func:`_edge_pairs` the other contacts' ``max_k a . p_k``
+    (summed over the contacts in order, then added, as :func:`_max_dot` does), vectorised."""
+    n_c, V = Pg.shape[0], Pg.shape[1]
+    for q in range(K):
+        S[_ACC * ROW + q] = 0.0
+    for m in range(n_c):
+        if m == i or m == j:
+            continue
+        for q in range(K):
+            S[_TOP * ROW + q] = -np.inf
+        for k in range(V):
+            x0, x1, x2 = Pg[m, k, 0], Pg[m, k, 1], Pg[m, k, 2]
+            for q in range(K):
+                v = S[_A0 * ROW + q] * x0 + S[_A1 * ROW + q] * x1 + S[_A2 * ROW + q] * x2
+                top = S[_TOP * ROW + q]
+                S[_TOP * ROW + q] = v if v > top else top
+        for q in range(K):
+            S[_ACC * ROW + q] = S[_ACC * ROW + q] + S[_TOP * ROW + q]
+    for q in range(K):
+        S[_H * ROW + q] = S[_H * ROW + q] + S[_ACC * ROW + q]
+
+
+@_jit
+def _keep_facets(S, K, polar, J):  # pragma: no cover - compiled
+    """Append the facets among the ``K`` pairs to ``polar`` (3, cap) from column ``J``, each
+    scaled by ``1 / h`` (the polar point); return the new count."""
+    for q in range(K):
+        h = S[_H * ROW + q]
+        h = h if h > 1e-300 else 1e-300
+        S[_A0 * ROW + q] = S[_A0 * ROW + q] / h
+        S[_A1 * ROW + q] = S[_A1 * ROW + q] / h
+        S[_A2 * ROW + q] = S[_A2 * ROW + q] / h
+    for q in range(K):  # unconditional stores, conditional count: no branch to mispredict
+        polar[0, J], polar[1, J], polar[2, J] = S[_A0 * ROW + q], S[_A1 * ROW + q], S[_A2 * ROW + q]
+        J += 1 if S[_PAIR_OK * ROW + q] > 0.0 else 0
+    return J
+
+
+@_jit
+def _max_over_facets(polar, J, S, n):  # pragma: no cover - compiled
+    """``best[u] = max(best[u], max_k polar[:, k] . d_u)`` for the ``n`` directions in rows
+    ``_D0.._D2`` of ``S``: four facets at a time (``J`` a multiple of 4), vectorised over the
+    directions, ``a . d`` as ``(a0 d0 + a1 d1) + a2 d2``."""
+    for k in range(0, J, 4):
+        a00, a01, a02 = polar[0, k], polar[1, k], polar[2, k]
+        a10, a11, a12 = polar[0, k + 1], polar[1, k + 1], polar[2, k + 1]
+        a20, a21, a22 = polar[0, k + 2], polar[1, k + 2], polar[2, k + 2]
+        a30, a31, a32 = polar[0, k + 3], polar[1, k + 3], polar[2, k + 3]
+        for u in range(n):
+            x0, x1, x2 = S[_D0 * ROW + u], S[_D1 * ROW + u], S[_D2 * ROW + u]
+            v = S[_BEST * ROW + u]
+            w = a00 * x0 + a01 * x1 + a02 * x2
+            v = w if w > v else v
+            w = a10 * x0 + a11 * x1 + a12 * x2
+            v = w if w > v else v
+            w = a20 * x0 + a21 * x1 + a22 * x2
+            v = w if w > v else v
+            w = a30 * x0 + a31 * x1 + a32 * x2
+            v = w if w > v else v
+            S[_BEST * ROW + u] = v
+
+
+@_jit
+def planar_reach(P, edges, n_edges, D, tol):  # pragma: no cover - compiled
+    """``s(d)`` of sums of planar polygons ``conv{0, P[g, m, 1:]}`` for every direction, fused:
+    planes, flat-sum check, polygons, facets and the maximum over them, one set at a time.
+
+    Parameters
+    ----------
+    P : ndarray (G, n_c, V, 3)
+        Per set and contact, the points with the origin first (a contact with fewer points
+        repeats one of them: repeats change neither hulls nor maxima).
+    edges : ndarray of int64 (n_c, E, 2)
+        Per contact, the edges of the source pyramid (indices into ``P[g, m]``), padded;
+        ``E <= ROW``.
+    n_edges : ndarray of int64 (n_c,)
+        How many rows of ``edges[m]`` are real.
+    D : ndarray (G, n_d, 3)
+        Directions.
+    tol : float
+        Relative flatness tolerance (the engine's ``SPAN_TOL``).
+
+    Returns
+    -------
+    s : ndarray (G, n_d)
+        ``1 / max_j (a_j / h(a_j)) . d`` over the facets ``a_j`` of the sum (edge pairs pointing
+        out of both edges, and each polygon's own plane, both sides), ``inf`` where no facet
+        faces ``d``; NaN for a flat sum and for a set that is not ``planar``.
+    planar : ndarray of bool (G,)
+        False where a contact's points are not planar (the caller solves those sets otherwise).
+    """
+    G, n_c, V, _ = P.shape
+    E = edges.shape[1]
+    if E > ROW:
+        raise ValueError("planar_reach: more pyramid edges per contact than ROW")
+    n_d = D.shape[1]
+    s_out = np.full((G, n_d), np.nan)
+    planar = np.zeros(G, dtype=np.bool_)
+    S = np.zeros(_N_ROWS * ROW)
+    poly = np.empty((n_c, 9, E))
+    kept = np.empty(n_c, dtype=np.int64)
+    plane = np.empty((n_c, 3))
+    cap = n_c * (n_c - 1) // 2 * E * E + 2 * n_c + 3
+    polar = np.empty((3, cap))
+    a = np.empty(3)
+    for g in range(G):
+        Pg = P[g]
+        all_planar = True
+        for m in range(n_c):
+            n0, n1, n2, flat_m = _thin_one(Pg[m], tol)
+            plane[m, 0], plane[m, 1], plane[m, 2] = n0, n1, n2
+            all_planar = all_planar and flat_m
+        if not all_planar:
+            continue
+        planar[g] = True
+        if _thin_one(Pg.reshape((n_c * V, 3)), tol)[3]:
+            continue  # a flat sum: NaN, the caller decides
+        for m in range(n_c):
+            kept[m] = _polygon(Pg[m], edges[m], n_edges[m], plane[m], S, poly[m])
+        J = 0
+        for i in range(n_c):
+            for j in range(i + 1, n_c):
+                K = kept[j]
+                for r in range(9):
+                    for q in range(K):
+                        S[r * ROW + q] = poly[j, r, q]
+                for p in range(kept[i]):
+                    _edge_pairs(S, K, poly[i], p)
+                    if n_c > 2:
+                        _others_height(Pg, i, j, S, K)
+                    J = _keep_facets(S, K, polar, J)
+            for sign in (1.0, -1.0):  # the polygon's own plane, both sides
+                for c in range(3):
+                    a[c] = sign * plane[i, c]
+                h = max(_max_dot(Pg, a, i, i), 1e-300)
+                polar[0, J], polar[1, J], polar[2, J] = a[0] / h, a[1] / h, a[2] / h
+                J += 1
+        while J % 4:  # a zero polar point: a . d = 0 never raises the maximum (which starts at 0)
+            polar[0, J], polar[1, J], polar[2, J] = 0.0, 0.0, 0.0
+            J += 1
+        for u0 in range(0, n_d, ROW):
+            n = min(ROW, n_d - u0)
+            for u in range(n):
+                S[_D0 * ROW + u] = D[g, u0 + u, 0]
+                S[_D1 * ROW + u] = D[g, u0 + u, 1]
+                S[_D2 * ROW + u] = D[g, u0 + u, 2]
+                S[_BEST * ROW + u] = 0.0
+            _max_over_facets(polar, J, S, n)
+            for u in range(n):
+                best = S[_BEST * ROW + u]
+                s_out[g, u0 + u] = 1.0 / best if best > 0 else np.inf
+    return s_out, planar
