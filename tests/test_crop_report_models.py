@@ -139,3 +139,21 @@ def test_a_uniform_rows_task_text_is_the_beams():
     )
     assert crop_report.task_text(plan) == expected
     assert not re.search("abscission|σ_t", expected)
+
+
+def test_the_sensitivity_section_names_the_stem_model_and_the_joints_coupled_inputs():
+    from fracgrasp.harvest.sensitivity import SensitivityOptions
+
+    p = crops.validate_parameters({**ROWS["apple"].validate().raw, **TINY})
+    small = SensitivityOptions(samples=32, sweep_points=9)
+    plan = harvest.plan_harvest(models.crop_models(p), arm=False, sensitivity=small)
+    text = crop_report.sensitivity_text(crop_report.report_summary(plan))
+    assert f"The plan's failure loads here are the {ABSCISSION_MODEL}'s." in text
+    # the apple's pull fixes σ_t a^2 and its twist τ_s a^3: exponents -2 and -3 on the radius
+    assert "abscission_tensile_MPa × (abscission_radius_mm / its nominal)^-2" in text
+    assert "abscission_shear_MPa × (abscission_radius_mm / its nominal)^-3" in text
+    beam = harvest.plan_harvest(
+        models.crop_models(crops.validate_parameters(TINY)), arm=False, sensitivity=small
+    )
+    beam_text = crop_report.sensitivity_text(crop_report.report_summary(beam))
+    assert "uniform beam (virtual cylinder)'s." in beam_text and "correlates" not in beam_text

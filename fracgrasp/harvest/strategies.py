@@ -58,7 +58,8 @@ N (:math:`F / F_0 \approx 10^{-5}`) is its ``bend+twist``, the tomato's ``bend_a
 strengths' spreads are 10 % and more), and the rest of the load fails the stem within
 :math:`F / F_0` of the failure surface; yet scored as its own task it asks the grasp to deliver
 that pull as well (a force row of the task), so its Q differs from the pure strategy's by the
-cost of a load that does nothing, percents for small moments (the cherry's 77.7 against 79.2).
+cost of a load that does nothing, percents when the moments are small (the cherry's, 2 % below
+its bend+twist on a 4 x 4 map of 8-sided pyramids).
 The sensitivity's fast model applies the same rule per sample
 (:func:`fracgrasp.harvest.sensitivity.PlanModel`).
 """

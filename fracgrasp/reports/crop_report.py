@@ -865,8 +865,26 @@ def sensitivity_text(summary: Mapping) -> str:
     return (
         f"## Sensitivity\n\nThe inputs that drive {outputs} most (Sobol indices: S1 alone, ST "
         f"with its interactions; {sens.get('samples', 0)} samples, {_fmt(sens.get('seconds'))} s), "
-        "most influential first:\n\n" + "\n".join(table) + "\n\n" + flip_lines
+        "most influential first:\n\n" + "\n".join(table) + "\n\n" + flip_lines + _model_words(sens)
     )
+
+
+def _model_words(sens: Mapping) -> str:
+    """The stem model the indices are of, and the inputs varied given others (a calibrated joint)."""
+    if not sens.get("model"):
+        return ""
+    out = f"\n\nThe plan's failure loads here are the {sens['model']}'s."
+    coupled = [
+        f"{name} × " + " × ".join(f"({other} / its nominal)^{e:.3g}" for other, e in given.items())
+        for name, i in (sens.get("inputs") or {}).items()
+        if (given := i.get("given"))
+    ]
+    if coupled:
+        out += (
+            " The joint's calibrated inputs are varied as their fit correlates them (each given the "
+            "ones before it, so that the measured loads hold): " + "; ".join(coupled) + "."
+        )
+    return out
 
 
 def closing_text(
