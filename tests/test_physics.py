@@ -297,3 +297,41 @@ def test_placed_sphere_off_o_is_the_sphere_dict_moved():
     a = physics.simulate_max_wrench(moved, [0, 0, 1, 0, 0, 0], placed)
     b = physics.simulate_max_wrench(g, [0, 0, 1, 0, 0, 0], {"kind": "sphere", "radius": 0.01})
     assert a.status == b.status == "ok" and a.value == pytest.approx(b.value, rel=1e-3)
+
+
+def test_ensemble_member_model_is_the_compiled_model_of_the_moved_grasp():
+    # A member runs a copy of the compiled model with the fingertips' bodies moved (issue 21): it
+    # must be the model compiled from the grasp with its contacts moved, up to round-off, in every
+    # field the solver reads (positions and the constants derived from them) and in what it does.
+    shape = {"kind": "box", "size": [0.02, 0.04, 0.06]}
+    c1 = Contact([0.01, 0.003, 0.004], [-1, 0, 0], [0, 0, 1], 0.3)
+    c2 = Contact([-0.01, -0.002, 0.001], [1, 0, 0], [0, 0, 1], 0.3)
+    c3 = Contact([0.002, 0.02, -0.005], [0, -1, 0], [0, 0, 1], 0.4)
+    grasp = Grasp((c1, c2, c3), max_normal_force=[8.0, 9.0, 5.0])
+    d = [0, 0.3, 1, 0, 0, 0]
+    # moves within each contact's face (so the tips still touch it), 0.1 mm
+    shifts = 1e-4 * np.random.default_rng(5).standard_normal((3, 3))
+    shifts[[0, 1], 0] = shifts[2, 1] = 0.0
+    nominal = physics.build_grasp_model(grasp, shape)
+    member = physics.moved_tips_model(nominal, shifts)
+    moved = grasp.with_limits(
+        contacts=tuple(
+            Contact(c.position + s, c.normal, c.tangent, c.friction, c.torsion)
+            for c, s in zip(grasp.contacts, shifts, strict=True)
+        )
+    )
+    compiled = physics.build_grasp_model(moved, shape).model
+    for name in ("body_pos", "body_invweight0", "dof_invweight0", "pair_friction", "geom_size"):
+        np.testing.assert_allclose(
+            getattr(member.model, name),
+            getattr(compiled, name),
+            rtol=1e-9,
+            atol=1e-15,
+            err_msg=name,
+        )
+    assert not np.allclose(member.model.body_pos, nominal.model.body_pos, rtol=0, atol=1e-6)
+    a = physics.simulate_max_wrench(moved, d, shape, model=member)
+    b = physics.simulate_max_wrench(moved, d, shape)
+    # round-off can flip one probe's verdict, which moves the bisected load by up to its tolerance
+    assert a.status == b.status == "ok"
+    assert a.value == pytest.approx(b.value, rel=3 * physics.ONSET_TOL)

@@ -257,30 +257,104 @@ def simulate_failure_motion(
         mujoco.mj_step(m, d)
     rate = theta_f / turn_steps
     index = moment_index(material, section)  # the criterion, its stresses per unit moment once
-    rows, phi, k, hold, hand = [], 0.0, 0, 0, 0.0
+    turn = _Turn(m, d, n_c, (rate, max_angle))
+    rows: list = []
     while True:
-        k += 1
-        if hand < max_angle:  # the limit is on the hand's rotation, not the servo's command
-            phi += rate
-        d.ctrl[n_c] = phi
-        mujoco.mj_step(m, d)
-        hand = float(d.qpos[3])  # after the part's three hinges
-        moment = -d.qfrc_spring[:3].copy()  # what the support reacts at O
-        rot = d.xmat[1].reshape(3, 3)
-        part = _rotation_about(rot, axis)
-        if k % LOG_EVERY == 0:
-            rows.append(_log_row(gm, d, rot, phi))
-        outcome = _outcome(index, moment, hand, part, theta_f)
-        if outcome is None and hand >= max_angle:  # at the limit, then held
-            hold += 1
-            if hold > HOLD_STEPS:
-                outcome = (
-                    "motion_limit",
-                    f"hand reached {math.degrees(max_angle):.4g} deg before failure",
+        # LOG_EVERY steps (to the next log step) with only the pose and the joint reaction
+        # recorded; the outcome of each is then found at once, and a chunk where one is reached
+        # is stepped again to it (the same steps, from a saved state), where the outcome is
+        # decided as it always was, one step at a time
+        state, start = turn.save(), turn.position()
+        hands, moments, quats = turn.chunk(LOG_EVERY - turn.k % LOG_EVERY)
+        first = _first_outcome(
+            index, (hands, moments, quats), axis, theta_f, (max_angle, turn.hold)
+        )
+        if first is None:
+            turn.hold += int(np.sum(hands >= max_angle))
+            rows.append(_log_row(gm, d, d.xmat[1].reshape(3, 3), turn.phi))
+            continue
+        turn.restore(state, start)
+        for _ in range(first + 1):
+            turn.chunk(1)
+            hand, moment = float(d.qpos[3]), -d.qfrc_spring[:3].copy()
+            rot = d.xmat[1].reshape(3, 3)
+            if turn.k % LOG_EVERY == 0:
+                rows.append(_log_row(gm, d, rot, turn.phi))
+            outcome = _outcome(index, moment, hand, _rotation_about(rot, axis), theta_f)
+            if outcome is None and hand >= max_angle:  # at the limit, then held
+                turn.hold += 1
+                if turn.hold > HOLD_STEPS:
+                    outcome = (
+                        "motion_limit",
+                        f"hand reached {math.degrees(max_angle):.4g} deg before failure",
+                    )
+            if outcome is not None:
+                rows.append(_log_row(gm, d, rot, turn.phi))
+                return FailureMotion(
+                    outcome[0], outcome[1], hand, moment, theta_f, rows, grasp, axis
                 )
-        if outcome is not None:
-            rows.append(_log_row(gm, d, rot, phi))
-            return FailureMotion(outcome[0], outcome[1], hand, moment, theta_f, rows, grasp, axis)
+        # the fast reading saw an outcome the step-by-step one did not (round-off at a
+        # threshold): go on from here
+
+
+class _Turn:
+    """The hand's turn, step by step: ``phi`` grows by ``rate`` while the hand is short of
+    ``max_angle`` (the limit is on the hand's rotation, not the servo's command)."""
+
+    def __init__(self, m, d, n_c: int, schedule) -> None:
+        self.m, self.d, self.n_c = m, d, n_c
+        self.rate, self.max_angle = schedule
+        self.phi, self.k, self.hold, self.hand = 0.0, 0, 0, 0.0
+        self.spec = mujoco.mjtState.mjSTATE_INTEGRATION
+        # views into MjData's buffers (they never move)
+        self.qpos, self.spring, self.quat = d.qpos, d.qfrc_spring[:3], d.xquat[1]
+
+    def save(self) -> np.ndarray:
+        state = np.empty(mujoco.mj_stateSize(self.m, self.spec))
+        mujoco.mj_getState(self.m, self.d, state, self.spec)
+        return state
+
+    def position(self) -> tuple:
+        return self.phi, self.k, self.hold, self.hand
+
+    def restore(self, state, position) -> None:
+        mujoco.mj_setState(self.m, self.d, state, self.spec)
+        self.phi, self.k, self.hold, self.hand = position
+
+    def chunk(self, n: int):
+        """``n`` steps; per step the hand's rotation, the joint reaction at O (what the support
+        reacts: minus the spring moments) and the part's orientation (quaternion)."""
+        hands, moments, quats = np.empty(n), np.empty((n, 3)), np.empty((n, 4))
+        m, d, ctrl, qpos, step = self.m, self.d, self.d.ctrl, self.qpos, mujoco.mj_step
+        for i in range(n):
+            if self.hand < self.max_angle:
+                self.phi += self.rate
+            ctrl[self.n_c] = self.phi
+            step(m, d)
+            self.hand = hands[i] = qpos[3]  # after the part's three hinges
+            moments[i] = self.spring
+            quats[i] = self.quat
+        self.k += n
+        return hands, -moments, quats
+
+
+def _first_outcome(index, steps, axis, theta_f, limit):
+    """Index of the first of a chunk's steps at which a run ends (broke, slipped or, held at the
+    motion limit past :data:`HOLD_STEPS`), or None: :func:`_outcome` for all of them at once.
+    ``steps`` is ``(hands, moments, quaternions)`` of :meth:`_Turn.chunk`; ``limit`` is
+    ``(max_angle, steps held there so far)``."""
+    hands, moments, quats = steps
+    max_angle, hold = limit
+    tol = 1 + CRITERION_TOL
+    broke = (
+        np.asarray(index(np.hypot(moments[:, 0], moments[:, 1]) * tol, np.abs(moments[:, 2]) * tol))
+        >= 1.0
+    )
+    part = 2.0 * np.arctan2(quats[:, 1:] @ axis, quats[:, 0])
+    ended = broke | (hands - part > SLIP_LAG_FRACTION * theta_f)
+    held = (hands >= max_angle) & ~ended
+    ended |= held & (hold + np.cumsum(held) > HOLD_STEPS)
+    return int(np.argmax(ended)) if ended.any() else None
 
 
 def _rotation_about(rot, axis) -> float:

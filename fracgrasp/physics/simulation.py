@@ -61,6 +61,16 @@ the LP value and the SOCP value if its contact mechanics agree with the model; a
 slip means the model claims friction the engine does not grant, and a later one (or
 ``no_slip``) that the engine grants more.
 
+What it costs, and where that went (issue 21): a run is ~1,000 MuJoCo steps (~6-15 µs each).  The
+squeeze ends as soon as a probe finds the object at rest (up to :data:`SETTLE_STEPS`); the load
+climbs in :data:`COARSE_INCREMENT` steps outside :data:`FINE_BAND`, where every value the bracket
+admits lies, and in :data:`FINE_INCREMENT` steps inside it; the slip load is bisected to
+:data:`ONSET_TOL` (not 1.2e-6: 12 probes a bar), each probe ending as soon as the object has moved
+past the larger bar (:data:`CHECK_STEPS`), and the second bar's bisection starts from what the
+first one's probes saw; the ensemble's members run a copy of the compiled model with the
+fingertips moved, not a model compiled again.  Before, a run was ~2,500 steps, with Python's bookkeeping per step costing half
+as much again (``benchmarks/bench_physics.py`` has both and their ratio).
+
 How slip is read, and why it cannot flip on round-off (issue 17)
 -----------------------------------------------------------------
 A first version read slip as the object's speed at O above 1e-5 m/s.  On another CPU one grasp
@@ -73,13 +83,13 @@ whose value followed the threshold (-79 % at 3e-6 m/s, -49 % at 1e-4).  Now:
   as a fraction of ``L`` (:data:`SLIP_DISPLACEMENT`); a soft finger adds its turn about the
   normal.  A turn that no contact resists (about the line through two point contacts) is no
   slip: read at O, it made 2-contact grasps spread 2-27 % under a 1e-9 m move.
-* **Two bars, extrapolated** (:data:`SHARPNESS_FACTOR`): the slip load is bisected with the bar
-  and with ten times it and extrapolated to a bar of zero; a reading that moves by more than
+* **Two bars, extrapolated** (:data:`SHARPNESS_FACTOR`): the slip load is found with the bar
+  and with ten times it (to :data:`ONSET_TOL`) and extrapolated to a bar of zero; a reading that moves by more than
   :data:`SHARPNESS_TOL` between the two is ``'creeping'``.
 * **The bracket** (:data:`BRACKET_TOL`): an ``ok`` lies between the grasp's inscribed-pyramid LP
   and the exact-cone SOCP, else ``'outside_bracket'``.
-* **The ensemble** (``ensemble=k``): ``k`` reruns with the contacts moved by
-  :data:`ENSEMBLE_SHIFT`; an ``ok`` needs all to agree in status and within
+* **The ensemble** (``ensemble=k``): ``k`` reruns with the contacts (the fingertips' bodies) moved
+  by :data:`ENSEMBLE_SHIFT`; an ``ok`` needs all to agree in status and within
   :data:`ENSEMBLE_TOL`, else ``'unstable'``.
 * A squeeze that never settles is ``'unsettled'``, or ``'sliding_at_rest'`` when a tip of the
   still-moving object works at its cone's edge (:data:`EDGE_USAGE`).
@@ -101,6 +111,7 @@ with no internal force that loads that tip with margin, creeps from either squee
 
 from __future__ import annotations
 
+import copy
 import math
 from dataclasses import dataclass, field, replace
 from typing import Any
@@ -127,12 +138,15 @@ from .mjcf import (  # noqa: F401  (the model builder, for callers of fracgrasp.
 )
 
 __all__ = [
-    "BISECTIONS",
     "HOLD_STEPS",
     "PROBE_STEPS",
     "RAMP_END",
     "RAMP_IMPRATIO",
-    "RAMP_INCREMENTS",
+    "COARSE_INCREMENT",
+    "FINE_BAND",
+    "FINE_INCREMENT",
+    "CHECK_STEPS",
+    "ONSET_TOL",
     "REFERENCE_SIDES",
     "BRACKET_TOL",
     "EDGE_USAGE",
@@ -148,6 +162,8 @@ __all__ = [
     "combine_ensemble",
     "cone_usage",
     "margin_squeeze",
+    "moved_tips_model",
+    "ramp_loads",
     "SimulationRun",
     "simulate_max_wrench",
     "tip_forces",
@@ -167,21 +183,41 @@ RAMP_IMPRATIO: float = 1000.0
 """MuJoCo ``impratio`` during the ramp (the model's :data:`IMPRATIO` elsewhere): stiff enough that a
 sticking but redundant grasp does not creep past the 0.2 speed threshold (1e-5 m/s) (see the module docstring)."""
 
-RAMP_INCREMENTS: int = 290
-"""Coarse load increments from :data:`START_FRACTION` to :data:`RAMP_END` (0.5 % of ``s_ref``)."""
+FINE_INCREMENT: float = 0.005
+"""Load increment (fraction of ``s_ref``) of the ramp inside :data:`FINE_BAND` (0.5 %)."""
+
+COARSE_INCREMENT: float = 0.02
+"""Load increment of the ramp outside :data:`FINE_BAND` (about 2 %; the band's edges are knots).  A
+held object moves ~1e-11 to 1e-7 ``L`` over a 0.5 % increment, linearly in its size, so four times
+it stays below :data:`SLIP_DISPLACEMENT`; a slip there is found as well, from a wider bracket."""
+
+FINE_BAND: tuple = (0.9, 1.1)
+"""Loads (fractions of ``s_ref``) ramped in :data:`FINE_INCREMENT` steps: every ``ok`` value lies in
+``[LP (1 - tol), SOCP (1 + tol)]``, and both ends lie within a few per cent of ``s_ref``."""
 
 HOLD_STEPS: int = 5
 """Time steps per coarse increment."""
 
 SETTLE_STEPS: int = 400
-"""Time steps allowed for the squeeze to settle at :data:`START_FRACTION` (0.2 s)."""
+"""Time steps allowed for the squeeze to settle at :data:`START_FRACTION` (0.2 s): its first half
+brings squeeze and load in, then probes of :data:`PROBE_STEPS` follow until one finds the object at
+rest (the last one ends :data:`PROBE_STEPS` after the budget)."""
 
 PROBE_STEPS: int = 40
-"""Time steps of each bisection probe (a held object is at rest within a few steps)."""
+"""Time steps of each probe (a held object is at rest within a few steps)."""
 
-BISECTIONS: int = 12
-"""Bisection probes between the last held and the first slipping increment (resolution
-0.5 % / 2^12 ~ 1e-6 of ``s_ref``)."""
+ONSET_TOL: float = 1e-5
+"""Width (fraction of ``s_ref``) to which the load where a probe's displacement crosses a bar is
+bisected: its midpoint is within 5e-6 of the crossing (the larger bar's, whose reading enters the
+onset divided by ``SHARPNESS_FACTOR - 1``, to that factor times it), a hundredth of the study's median
+``|sim / SOCP - 1|`` (~3e-4) and far inside :data:`BRACKET_TOL` and :data:`ENSEMBLE_TOL` (0.3 took
+12 bisections, to 0.5 % / 2^12 = 1.2e-6).  A secant (Illinois) took as many probes or more: a
+probe's displacement is flat and uneven below the onset and grows by 10^3-10^4 within 0.5 % above
+it."""
+
+CHECK_STEPS: int = 10
+"""Steps between checks of a probe that may end early: once the object has moved past the larger
+bar the probe's verdict for both bars is known, and the rest of it is not run."""
 
 SQUEEZE_MARGIN: float = 0.5
 """Friction margin of the fallback start squeeze (:func:`margin_squeeze`): the internal force of
@@ -197,7 +233,7 @@ or two increments.  The value read does not depend on where between the two this
 checked on every run (:data:`SHARPNESS_FACTOR`)."""
 
 SHARPNESS_FACTOR: float = 10.0
-"""The slip load is bisected twice, with :data:`SLIP_DISPLACEMENT` and with ten times it.  Once the
+"""The slip load is found twice, with :data:`SLIP_DISPLACEMENT` and with ten times it.  Once the
 excess load ``s - s*`` accelerates the object, a probe from rest slides ``~ (s - s*) t^2 / 2m``
 past the tips, so the load read grows linearly with the bar; the two readings are extrapolated to
 a bar of zero, the onset ``s*``, which is the value reported (the correction is 0-0.5 % in the
@@ -416,6 +452,9 @@ class _Run:
         self.d_hat, self.s_ref, self.fn = d_hat, s_ref, fn_star
         self.spec = mujoco.mjtState.mjSTATE_INTEGRATION
         self.n_state = mujoco.mj_stateSize(self.m, self.spec)
+        # views into MjData's buffers (they never move): the object's pose, read after each step
+        self.xpos, self.xmat = self.d.xpos[self.body], self.d.xmat[self.body]
+        self.points: dict = {}  # loaded tips -> their material points and soft-finger normals
 
     def apply(self, s: float) -> None:
         lam = min(s / self.s_ref, 1.0)
@@ -423,47 +462,72 @@ class _Run:
         self.d.xfrc_applied[self.body] = -perturbed(s * self.d_hat)
 
     def squeeze_in(self, s: float, n: int) -> None:
-        """Bring squeeze and load from zero to their values at ``s`` over the first half of ``n``
-        steps (a step of force would knock a lightly squeezed object loose), then hold."""
-        ramp = max(n // 2, 1)
+        """Bring squeeze and load from zero to their values at ``s`` over ``n`` steps (a step of
+        force would knock a lightly squeezed object loose); they then stay there."""
+        n = max(int(n), 1)
         self.apply(s)
         ctrl, xfrc = self.d.ctrl.copy(), self.d.xfrc_applied[self.body].copy()
         for k in range(1, n + 1):
-            frac = min(k / ramp, 1.0)
+            frac = k / n
             self.d.ctrl[:] = frac * ctrl
             self.d.xfrc_applied[self.body] = frac * xfrc
             mujoco.mj_step(self.m, self.d)
 
-    def moved(self, n: int) -> float:
+    def _loaded_points(self) -> tuple[np.ndarray, np.ndarray]:
+        """The grasp positions of the tips commanded a normal force, and their normals where the
+        finger is soft (zeros for a point contact), computed once per set of loaded tips."""
+        n_c = self.gm.grasp.n_contacts
+        loaded = self.d.ctrl[:n_c] > 1e-9 * max(float(self.d.ctrl.max()), 0.0)
+        key = loaded.tobytes()
+        if key not in self.points:
+            contacts = [c for c, on in zip(self.gm.grasp.contacts, loaded, strict=True) if on]
+            pts = np.array([c.position for c in contacts]).reshape(-1, 3)
+            soft = np.array([c.normal * (c.torsion > 0) for c in contacts]).reshape(-1, 3)
+            self.points[key] = (pts, soft)
+        return self.points[key]
+
+    def moved(self, n: int, stop: float = math.inf) -> float:
         """Advance ``n`` steps; the largest displacement of the object at its loaded tips, as a
         fraction of its smallest dimension ``L``: how far the object's material point at each tip
         commanded a normal force moves (sliding past the tip, or pushing it back along its slide),
         plus, at a soft finger, the turn about its normal (rad, the torsional slip).
         A motion that no contact resists, such as a turn about the line through two point contacts,
-        moves no such point and is not a slip.  The largest over the steps: a slip can ring."""
-        x0 = self.d.xpos[self.body].copy()
-        r0 = self.d.xmat[self.body].reshape(3, 3).copy()
-        loaded = self.d.ctrl[: self.gm.grasp.n_contacts] > 1e-9 * max(float(self.d.ctrl.max()), 0.0)
-        contacts = [c for c, on in zip(self.gm.grasp.contacts, loaded, strict=True) if on]
-        pts = np.array([c.position for c in contacts]).reshape(-1, 3)
-        # a soft finger (condim 4) also slips by turning about its normal
-        soft = np.array([c.normal * (c.torsion > 0) for c in contacts]).reshape(-1, 3)
-        # The steps only record the pose; the displacements of all steps are computed at once
+        moves no such point and is not a slip.  The largest over the steps: a slip can ring.
+        With a finite ``stop`` the steps end at the first check (every :data:`CHECK_STEPS`) past
+        it, and the value returned is the largest so far (then above ``stop``)."""
+        x0 = self.xpos.copy()
+        r0 = self.xmat.reshape(3, 3).copy()
+        pts, soft = self._loaded_points()
+        # The steps only record the pose; the displacements are computed for many steps at once
         # after them (per step, the numpy calls cost twice MuJoCo's step).
         xs, rs = np.empty((n, 3)), np.empty((n, 9))
-        for k in range(n):
-            mujoco.mj_step(self.m, self.d)
-            xs[k] = self.d.xpos[self.body]
-            rs[k] = self.d.xmat[self.body]
-        if not contacts or n == 0:
-            return 0.0
-        r = rs.reshape(n, 3, 3) @ r0.T  # the turn since the start, per step
+        m, d, xpos, xmat, step = self.m, self.d, self.xpos, self.xmat, mujoco.mj_step
+        every = n if math.isinf(stop) else CHECK_STEPS
+        worst, done = 0.0, 0
+        while done < n:
+            end = min(done + every, n)
+            for k in range(done, end):
+                step(m, d)
+                xs[k] = xpos
+                rs[k] = xmat
+            if len(pts):
+                worst = max(
+                    worst, self._displacement(x0, r0, xs[done:end], rs[done:end], pts, soft)
+                )
+            done = end
+            if worst > stop:
+                break
+        return worst
+
+    def _displacement(self, x0, r0, xs, rs, pts, soft) -> float:
+        """The largest displacement (fraction of ``L``) over the recorded poses ``xs``, ``rs``."""
+        r = rs.reshape(-1, 3, 3) @ r0.T  # the turn since the start, per step
         moved = np.linalg.norm((pts - x0) @ r.transpose(0, 2, 1) + xs[:, None, :] - pts, axis=2)
         moved /= self.gm.size
         if soft.any():
-            turn = np.empty((n, 3))
+            turn = np.empty((len(r), 3))
             quat = np.empty(4)
-            for k in range(n):
+            for k in range(len(r)):
                 mujoco.mju_mat2Quat(quat, r[k].reshape(-1))
                 mujoco.mju_quat2Vel(turn[k], quat, 1.0)
             moved += np.abs(turn @ soft.T)
@@ -542,46 +606,66 @@ def cone_usage(gm: GraspModel, data) -> np.ndarray:
     return usage
 
 
-def _bisect(run: _Run, state, lo: float, hi: float, bar: float) -> tuple[float, float]:
-    for _ in range(BISECTIONS):
+def _probe(run: _Run, state, load: float, stop: float = math.inf) -> tuple[float, bool]:
+    """A probe of :data:`PROBE_STEPS` at ``load`` from the held ``state``: how far (fraction of
+    ``L``) the object moves, and whether the probe ran whole (it ends early once past ``stop``;
+    the value is then a lower bound, itself past ``stop``)."""
+    run.restore(state)
+    run.apply(load)
+    moved = run.moved(PROBE_STEPS, stop)
+    return moved, not moved > stop
+
+
+def _onset(run: _Run, state, seen: dict, bar: float, tol: float) -> tuple[float, float]:
+    """``(lo, hi)``, at most ``tol s_ref`` apart: a probe from ``state`` at ``lo`` moves at most
+    ``bar``, one at ``hi`` more.
+
+    ``seen`` maps the loads probed from ``state`` to ``(displacement, whole)`` (:func:`_probe`); it
+    holds a load a whole probe found within ``bar`` and one past it.  The bracket is bisected from
+    the tightest pair it holds; each new probe ends once past ``SHARPNESS_FACTOR`` times the slip
+    bar (the larger bar) and is added to ``seen``, so the second bar's search starts from them."""
+    hi = min(s for s, (v, _) in seen.items() if v > bar)
+    lo = max(s for s, (v, whole) in seen.items() if whole and v <= bar and s < hi)
+    while hi - lo > tol * run.s_ref:
         mid = 0.5 * (lo + hi)
-        run.restore(state)
-        run.apply(mid)
-        if run.moved(PROBE_STEPS) > bar:
+        seen[mid] = _probe(run, state, mid, SLIP_DISPLACEMENT * SHARPNESS_FACTOR)
+        if seen[mid][0] > bar:
             hi = mid
         else:
             lo = mid
     return lo, hi
 
 
-def _moves_at(run: _Run, state, load: float, bar: float) -> bool:
-    run.restore(state)
-    run.apply(load)
-    return run.moved(PROBE_STEPS) > bar
-
-
-def _held_before(run: _Run, states, loads, k: int):
-    """The latest increment before ``k`` at which the object really rests (a probe confirms it)."""
+def _held_before(run: _Run, states, loads, k: int) -> tuple[int | None, float]:
+    """The latest increment before ``k`` at which the object really rests (a probe confirms it), and
+    that probe's displacement."""
     for j in range(k - 1, -1, -1):
-        if not _moves_at(run, states[j], loads[j], SLIP_DISPLACEMENT):
-            return j
-    return None
+        moved, _ = _probe(run, states[j], loads[j])
+        if moved <= SLIP_DISPLACEMENT:
+            return j, moved
+    return None, math.nan
 
 
 def _settle(gm: GraspModel, d_hat, ref, squeeze, load: float, steps: int):
     """A run squeezed in at ``load`` and come to rest: ``(run, squeeze kind, None)``; the interior
     squeeze first, then :func:`margin_squeeze` (a fresh MjData); else ``(run, kind, (status,
     reason, usage))`` of the last one tried: ``'sliding_at_rest'`` when a tip of the moving object
-    works at its cone's edge (:data:`EDGE_USAGE`), ``'unsettled'`` otherwise."""
+    works at its cone's edge (:data:`EDGE_USAGE`), ``'unsettled'`` otherwise.  Squeeze and load
+    come in over half of ``steps``; probes then follow until one finds the object at rest, the last
+    ending :data:`PROBE_STEPS` after ``steps``."""
     fn = np.asarray(ref.normal_forces, dtype=float)
     found = []
+    ramp = max(int(steps) // 2, 1)
     for kind in _SQUEEZES:
         fb = squeeze if kind == "interior" else margin_squeeze(gm.grasp, gm.components)
         run = _Run(gm, d_hat, ref.value, fn, fb)
-        run.squeeze_in(load, steps)
-        moved = run.moved(PROBE_STEPS)  # at rest if a probe after the squeeze sees it stay
-        if moved <= SLIP_DISPLACEMENT:
-            return run, kind, None
+        run.squeeze_in(load, ramp)
+        done = ramp
+        while done < int(steps) + PROBE_STEPS:
+            moved = run.moved(PROBE_STEPS)  # at rest if a probe after the squeeze sees it stay
+            done += PROBE_STEPS
+            if moved <= SLIP_DISPLACEMENT:
+                return run, kind, None
         found.append(f"{moved:.3g} L in {PROBE_STEPS} steps with the {kind} squeeze")
     usage = run.usage()
     edge = usage.max() >= EDGE_USAGE
@@ -621,6 +705,26 @@ def _judge(value: float, bracket) -> str:
     return ""
 
 
+def ramp_loads(s_ref: float) -> np.ndarray:
+    """The ramp's loads: :data:`START_FRACTION` to :data:`RAMP_END` times ``s_ref``, in
+    :data:`FINE_INCREMENT` steps inside :data:`FINE_BAND` and :data:`COARSE_INCREMENT` steps
+    (rounded to fit) outside it.
+
+    >>> f = ramp_loads(1.0)
+    >>> len(f), float(f[0]), float(f[-1]), round(float(np.diff(f).max()), 4)
+    (104, 0.05, 1.5, 0.02)
+    """
+    knots = (START_FRACTION, *FINE_BAND, RAMP_END)
+    parts = [np.array([START_FRACTION])]
+    for (a, b), step in zip(
+        zip(knots[:-1], knots[1:], strict=True),
+        (COARSE_INCREMENT, FINE_INCREMENT, COARSE_INCREMENT),
+        strict=True,
+    ):
+        parts.append(np.linspace(a, b, max(1, math.ceil((b - a) / step - 1e-9)) + 1)[1:])
+    return float(s_ref) * np.concatenate(parts)
+
+
 def _ramp(run: _Run, loads, bracket):
     """The ramp from a settled run: ``(status, reason, candidate, slip time, forces, usage)``."""
     states = [run.save()]
@@ -629,7 +733,7 @@ def _ramp(run: _Run, loads, bracket):
         if run.moved(HOLD_STEPS) <= SLIP_DISPLACEMENT:
             states.append(run.save())
             continue
-        j = _held_before(run, states, loads, k)
+        j, at_j = _held_before(run, states, loads, k)
         if j is None:
             return (
                 "unsettled",
@@ -639,14 +743,26 @@ def _ramp(run: _Run, loads, bracket):
                 (None, None),
                 None,
             )
-        lo, hi = _bisect(run, states[j], loads[j], loads[k], SLIP_DISPLACEMENT)
-        value = 0.5 * (lo + hi)
+        # every probe from the held state j, by load: the two bars' searches share them
         coarse = SLIP_DISPLACEMENT * SHARPNESS_FACTOR
-        top = next(
-            (loads[m] for m in (k, k + 2, k + 8) if m < len(loads)
-             and _moves_at(run, states[j], loads[m], coarse)),
-            None,
-        )  # fmt: skip
+        at_k = _probe(run, states[j], loads[k], coarse)
+        seen = {float(loads[j]): (at_j, True), float(loads[k]): at_k}
+        if at_k[0] > SLIP_DISPLACEMENT:
+            lo, hi = _onset(run, states[j], seen, SLIP_DISPLACEMENT, ONSET_TOL)
+        else:  # the increment moved, a probe from j does not: the onset is the increment's load
+            lo = hi = float(loads[k])
+        value = 0.5 * (lo + hi)
+        # the first of the increment's load and 1 % and 4 % of s_ref above it past the larger bar
+        top = None
+        for extra in (0.0, 0.01, 0.04):
+            s = float(loads[k]) + extra * run.s_ref
+            if s > loads[-1] * (1 + 1e-12):
+                break
+            if s not in seen:
+                seen[s] = _probe(run, states[j], s, coarse)
+            if seen[s][0] > coarse:
+                top = s
+                break
         run.restore(states[j])
         run.apply(lo)
         run.moved(PROBE_STEPS)
@@ -659,14 +775,16 @@ def _ramp(run: _Run, loads, bracket):
                 "creeping",
                 (
                     f"the object moved past {SLIP_DISPLACEMENT:g} L at {value / run.s_ref:.4f} of the "
-                    f"reference load but not past {coarse:g} L within eight more increments: it creeps"
+                    f"reference load but not past {coarse:g} L up to 4 % of it further: it creeps"
                 ),
                 value,
                 t_slip,
                 forces,
                 usage,
             )
-        lo2, hi2 = _bisect(run, states[j], loads[j], top, coarse)
+        # the larger bar's reading enters the onset divided by SHARPNESS_FACTOR - 1: as loose a
+        # bracket by that factor adds as much to the onset's error as the first one
+        lo2, hi2 = _onset(run, states[j], seen, coarse, ONSET_TOL * (SHARPNESS_FACTOR - 1))
         sharp = 0.5 * (lo2 + hi2) / value - 1
         # a probe from rest moves ~ (s - s*) t^2 / 2m past the tips once the excess load
         # s - s* accelerates the object, so the load read grows linearly with the bar:
@@ -696,15 +814,16 @@ def _ramp(run: _Run, loads, bracket):
     )
 
 
-def _shifted(grasp: Grasp, rng) -> Grasp:
-    """The grasp with every contact moved by :data:`ENSEMBLE_SHIFT` (m, per coordinate)."""
-    return grasp.with_limits(
-        contacts=tuple(
-            type(c)(c.position + ENSEMBLE_SHIFT * rng.standard_normal(3), c.normal, c.tangent,
-                    c.friction, c.torsion)
-            for c in grasp.contacts
-        )
-    )  # fmt: skip
+def moved_tips_model(gm: GraspModel, shifts) -> GraspModel:
+    """A copy of the compiled model with fingertip ``i``'s body moved by ``shifts[i]`` (m): the
+    grasp with every contact moved, without compiling it again (``mj_setConst`` then recomputes
+    what the compiler derives from the bodies' positions).  The grasp kept for reading the slip
+    is the nominal one: its points are 1e-9 m from the moved contacts."""
+    model = copy.copy(gm.model)
+    for tip, shift in zip(gm.tip_geoms, np.asarray(shifts, dtype=float), strict=True):
+        model.body_pos[model.geom_bodyid[tip]] += shift
+    mujoco.mj_setConst(model, mujoco.MjData(model))
+    return replace(gm, model=model)
 
 
 @dataclass(frozen=True)
@@ -762,7 +881,8 @@ def simulate_max_wrench(
         As in :func:`fracgrasp.max_wrench`; ``'moment'`` holds the object on a ball joint at O.
     model : GraspModel, optional
         Reuse a compiled model of the same grasp, shape and components (one per grasp); its
-        ``opt.impratio`` is set to :data:`RAMP_IMPRATIO`.  Ensemble members compile their own.
+        ``opt.impratio`` is set to :data:`RAMP_IMPRATIO`.  Ensemble members run copies of it with the
+        fingertips moved (:data:`ENSEMBLE_SHIFT`).
     run : SimulationRun, optional
         Settling budget and perturbation ensemble (default ``SimulationRun()``: no ensemble).
 
@@ -794,10 +914,12 @@ def simulate_max_wrench(
     if int(ensemble) == 0:
         return nominal
     rng = np.random.default_rng([int(sr.ensemble_seed), 9])
-    members = [  # the same plan (squeeze, reference) on a model of slightly moved contacts
+    members = [  # the same plan (squeeze, reference, bracket) with slightly moved contacts
         _simulate_one(
-            plan, build_grasp_model(_shifted(grasp, rng), shape, components), int(settle_steps)
-        )  # fmt: skip
+            plan,
+            moved_tips_model(gm, ENSEMBLE_SHIFT * rng.standard_normal((grasp.n_contacts, 3))),
+            int(settle_steps),
+        )
         for _ in range(int(ensemble))
     ]
     return combine_ensemble(nominal, members)
@@ -845,7 +967,7 @@ def combine_ensemble(nominal: SimulatedWrench, members) -> SimulatedWrench:
 def _simulate_one(plan: _Plan, gm: GraspModel, settle_steps: int) -> SimulatedWrench:
     ref = plan.ref
     gm.model.opt.impratio = RAMP_IMPRATIO
-    loads = ref.value * np.linspace(START_FRACTION, RAMP_END, RAMP_INCREMENTS + 1)
+    loads = ramp_loads(ref.value)
     run, kind, failed = _settle(gm, plan.d_hat, ref, plan.squeeze, loads[0], settle_steps)
     if failed is not None:
         status, reason, usage = failed
