@@ -31,7 +31,12 @@ Each numeric column of the row that the plan uses is an input; its ``_src`` says
   ``data/strength_variation.csv``, 10 % for the stem radius, the fruit size and the friction
   without rig logs), a measured value citing a row of ``data/field_measurements.csv``
   (``FM012``) its reported spread (an SD as the CV, a range as log-uniform bounds), a friction
-  identified from rig logs the spread of its fit's 95 % intervals.
+  identified from rig logs the spread of its fit's 95 % intervals;
+* an abscission row's joint (``abscission_radius_mm``, ``abscission_tensile_MPa``,
+  ``abscission_shear_MPa``): its calibration's lognormal with the fit's correlations
+  (:func:`joint_inputs`), the beam's strength left out.  The joint's radius and the stem's are
+  separate inputs: the stem's sets the stiffness that turns Δ and Θ into moments, the joint's
+  its failure loads (the apple's and the cherry's are one estimate, varied here independently).
 
 The fast model
 --------------
@@ -59,6 +64,8 @@ rows): the joint's to round-off (a closed form both ways, <= 1e-9 relative); the
 minimised hand force to <= 1e-9 relative, and its loads to about 1e-6 of that force, since a
 minimum located by comparing costs is located only to about the square root of the cost's
 round-off (the cost is flat there: a shift δ along the envelope changes it by O(δ^2)).
+A negligible pull is dropped per sample as the plan drops it
+(:func:`fracgrasp.harvest.strategies.negligible_pull`).
 
 Flips
 -----
