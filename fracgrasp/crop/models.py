@@ -4,7 +4,9 @@
 once and builds everything the plans need from it (:class:`CropModels`): the failure task,
 eq. (9) (:func:`failure_task`), the skin friction, eq. (10) (:func:`friction_estimate`), the
 fruit and stem (:func:`fruit_model`), the per-finger force limit and the fingertips' torsion
-from the gripper file (read once).  The harvest plan (:mod:`fracgrasp.harvest.plan`) and the
+from the gripper file (read once); the strategies' failure tasks on the row's stem model for the
+scene floor, which may not import the harvest plan (:func:`scored_strategy_tasks`,
+:func:`strategy_wrench`).  The harvest plan (:mod:`fracgrasp.harvest.plan`) and the
 scene plan (:mod:`fracgrasp.harvest.scene_plan`) take a :class:`CropModels` and pass it down.
 """
 

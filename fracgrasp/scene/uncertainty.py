@@ -13,16 +13,19 @@ it for purposeful failure.  The uncertain inputs (:class:`Uncertainty`):
   ``data/strength_variation.csv``, :func:`strength_cv`) and the fruit size: lognormal
   factors of mean 1 and the given CVs.
 
-For each sample the failure task of eq. (9) is recomputed (its moments and whether it
-fits within Δ and Θ), the grasp's maximal wrench of eq. (15) with the sample's friction
-and fruit (all samples and candidates at once: :func:`robust_map`), and the squeeze it needs,
+For each sample the failure task of every strategy of the map is recomputed on the sample's
+row, with the row's stem model (eq. 9 on the uniform beam, or the abscission joint with its
+radius and strengths scaled as the stem's: :func:`_scaled_params`; a pull's force along the
+stem too) and whether it fits within Δ and Θ, the grasp's maximal wrench of eq. (15) with the
+sample's friction and fruit (all samples and candidates at once: :func:`robust_map`; a pull's
+rows by :func:`_need_axial`), and the squeeze it needs,
 ``need = f_max ||w_y|| / s`` (N per finger: eq. 15 scales linearly with the
 per-finger limit).  A candidate and task succeed in a sample at squeeze ``F`` when
 the task fits within Δ and Θ and ``need <= F``; ``F`` itself must lie within the
 gripper's force range and the bruise limit.  :class:`RobustMap` gives P(success)
 with a Wilson interval, quantiles of Q and the squeeze for a chosen probability.
 
-The stem radius enters the failure moment (∝ c³) and the stiffness of eq. (7)-(8);
+The stem radius enters the failure moment (∝ c³; a pull ∝ c²) and the stiffness of eq. (7)-(8);
 the contact points on the stem are not moved by it (their lever arm l ≫ c).
 """
 
