@@ -49,6 +49,7 @@ __all__ = [
     "MapCheck",
     "FeasibilityMap",
     "candidate_grasp_pose",
+    "candidate_grasp_poses",
     "map_feasibility",
     "hand_wrenches",
     "place_grasp",
@@ -385,6 +386,54 @@ def candidate_grasp_pose(site, azimuth_rad: float, roll_rad: float, toward=(1.0,
     p1 = R @ site.contacts[0] + t
     p2 = R @ site.contacts[1] + t
     return grasp_frame_from_contacts(p1, p2, approach)
+
+
+def candidate_grasp_poses(site, azimuths_rad, rolls_rad, toward=(1.0, 0.0, 0.0)):
+    """:func:`candidate_grasp_pose` of every azimuth and roll of a site at once, as arrays.
+
+    Returns ``(R, t)``: rotations (n_az, n_roll, 3, 3) and origins (n_az, n_roll, 3) of the grasp
+    frames (in the object frame at O), the poses :func:`candidate_grasp_pose` gives (to round-off;
+    the approach's sign is decided by the same scalar product, so the same side is taken).
+    """
+    rolls = [float(r) for r in np.atleast_1d(rolls_rad)]
+    cos = np.array([math.cos(r) for r in rolls])[:, None]
+    sin = np.array([math.sin(r) for r in rolls])[:, None]
+    tw = np.asarray(toward, dtype=float)
+    azs = np.atleast_1d(np.asarray(azimuths_rad, dtype=float))
+    R_out = np.empty((azs.size, len(rolls), 3, 3))
+    t_out = np.empty((azs.size, len(rolls), 3))
+    for j, az in enumerate(azs):
+        R, t = site.placement(float(az))
+        approach = cos * R[:, 1] + sin * R[:, 2]  # (n_roll, 3)
+        for k in range(len(rolls)):
+            if float(approach[k] @ tw) < 0:
+                approach[k] = -approach[k]
+        p1 = R @ site.contacts[0] + t
+        p2 = R @ site.contacts[1] + t
+        R_out[j], t_out[j] = _frames_from_contacts(p1, p2, approach)
+    return R_out, t_out
+
+
+def _frames_from_contacts(p1: np.ndarray, p2: np.ndarray, approaches: np.ndarray):
+    """:func:`fracgrasp.robots.models.grasp_frame_from_contacts` of one contact pair and many
+    approaches (n, 3): rotations (n, 3, 3) and the common origin broadcast to (n, 3)."""
+    x = p1 - p2
+    if np.linalg.norm(x) < 1e-9:
+        raise ValueError("p1, p2: the two contact points coincide")
+    x /= np.linalg.norm(x)
+    # the scalar products one by one, as the one-pose function takes them (the same rounding)
+    z = approaches - np.array([np.dot(a, x) for a in approaches])[:, None] * x
+    nz = np.array([math.sqrt(v.dot(v)) for v in z])  # = np.linalg.norm of a 1-D array
+    if np.any(nz < 1e-9):
+        bad = approaches[int(np.argmax(nz < 1e-9))]
+        raise ValueError(f"approach: {bad} is parallel to the closing line")
+    z /= nz[:, None]
+    y = np.empty_like(z)  # cross(z, x)
+    y[:, 0] = z[:, 1] * x[2] - z[:, 2] * x[1]
+    y[:, 1] = z[:, 2] * x[0] - z[:, 0] * x[2]
+    y[:, 2] = z[:, 0] * x[1] - z[:, 1] * x[0]
+    R = np.stack([np.broadcast_to(x, z.shape), y, z], axis=-1)
+    return R, np.broadcast_to(0.5 * (p1 + p2), z.shape)
 
 
 @dataclass(frozen=True)

@@ -15,13 +15,15 @@ best surviving candidates; :func:`filtered_recommendation` picks among the survi
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from ..grasping.planner import Recommendation
-from ..robots.arm import ArmCheck, arm_feasibility, candidate_grasp_pose
+from ..robots.arm import ArmCheck, arm_feasibility, candidate_grasp_pose, candidate_grasp_poses
 from ..robots.grippers import gripper_geometry, load_gripper
 from .failure_point import grasped_parts, motion_points, motion_step, motion_words
 from .plant import Scene
@@ -30,6 +32,8 @@ __all__ = [
     "CandidateFilter",
     "CollisionCheck",
     "check_candidates",
+    "exact_distance_requests",
+    "GJK_TOLERANCE",
     "ReachCheck",
     "check_reach",
     "filtered_recommendation",
@@ -97,7 +101,13 @@ class CandidateFilter:
 
 
 class _World:
-    """Pinocchio model with two free-flyers (the gripper, the moving plant parts) and the scene's shapes."""
+    """Pinocchio model with two free-flyers (the gripper, the moving plant parts) and the scene's shapes.
+
+    Built once per finger opening and reused for every site (only the pairs change with the part
+    a site grasps).  Besides the exact distances (coal through ``computeDistances``) it keeps a
+    bounding sphere of each gripper shape (grasp frame) and a bounding capsule of each fixed
+    scene shape (scene frame), both around coal's local AABB, for :meth:`fixed_bound`.
+    """
 
     def __init__(self, scene: Scene, geo, grasped_names):
         import pinocchio as pin
@@ -114,40 +124,143 @@ class _World:
         ]
         moving = set(scene.moving_roles())
         self.shapes = list(scene.shapes)
+        self.fixed = [s.role not in moving for s in self.shapes]
+        geoms = [s.geometry() for s in self.shapes]
         self.s_ids = [
             gm.addGeometryObject(
-                pin.GeometryObject(
-                    s.name, 2 if s.role in moving else 0, s.placement(), s.geometry()
-                )
+                pin.GeometryObject(s.name, 2 if s.role in moving else 0, s.placement(), g)
             )
-            for s in self.shapes
+            for s, g in zip(self.shapes, geoms, strict=True)
         ]
         self.gm = gm
         self.geo = geo
         self.grasped = grasped_names
         self.q = pin.neutral(m)
+        spheres = [
+            _bounding_sphere(sh, pl) for sh, pl in zip(geo.shapes, geo.placements, strict=True)
+        ]
+        self.g_centre = np.array([c for c, _ in spheres]).reshape(-1, 3)
+        self.g_radius = np.array([r for _, r in spheres])
+        self.s_capsule = [
+            _bounding_capsule(g, s.placement()) for s, g in zip(self.shapes, geoms, strict=True)
+        ]
 
     def pairs(self, grasped: str) -> None:
         """Gripper shapes against every scene shape; fingers not against the part they grasp."""
         pin = self.pin
         self.gm.removeAllCollisionPairs()
-        self.pair_names = []
-        for gi, group, name in zip(self.g_ids, self.geo.groups, self.geo.names, strict=True):
-            for si, s in zip(self.s_ids, self.shapes, strict=True):
+        self.pair_names: list[tuple[str, str]] = []
+        self.fixed_pairs = []  # (pair index, gripper shape, scene shape) of the fixed scene shapes
+        for g, (gi, group, name) in enumerate(
+            zip(self.g_ids, self.geo.groups, self.geo.names, strict=True)
+        ):
+            for k, (si, s) in enumerate(zip(self.s_ids, self.shapes, strict=True)):
                 if group == "fingers" and s.name == grasped:
                     continue
                 self.gm.addCollisionPair(pin.CollisionPair(gi, si))
+                if self.fixed[k]:
+                    self.fixed_pairs.append((len(self.pair_names), g, k))
                 self.pair_names.append((f"{name} ({group})", s.name))
         self.gd = self.gm.createData()
+        exact_distance_requests(self.gd)
 
     def closest(self, grasp_pose, motion) -> tuple[float, tuple]:
+        """Smallest distance of the gripper at ``motion * grasp_pose`` to the scene with the
+        moving parts at ``motion``, and its pair (the first of equal ones), every pair exact."""
         pin = self.pin
         self.q[:7] = pin.SE3ToXYZQUAT(motion * grasp_pose)
         self.q[7:] = pin.SE3ToXYZQUAT(motion)
-        pin.computeDistances(self.model, self.data, self.gm, self.gd, self.q)
-        d = np.array([r.min_distance for r in self.gd.distanceResults])
-        k = int(np.argmin(d))
-        return float(d[k]), self.pair_names[k]
+        k = int(pin.computeDistances(self.model, self.data, self.gm, self.gd, self.q))
+        return float(self.gd.distanceResults[k].min_distance), self.pair_names[k]
+
+    def closest_fixed(self, grasp_pose, motion, asked=None) -> tuple[float, tuple]:
+        """:meth:`closest` over the pairs with a fixed scene shape only (those of ``self.fixed_pairs``
+        where ``asked`` is true, default all; inf when none is asked).
+
+        Along a failure motion the gripper and the moving plant parts turn (and shift) together,
+        so their distances stay those at the grasp pose; only the fixed shapes come nearer.
+        """
+        pin = self.pin
+        self.q[:7] = pin.SE3ToXYZQUAT(motion * grasp_pose)
+        self.q[7:] = pin.SE3ToXYZQUAT(motion)
+        pin.updateGeometryPlacements(self.model, self.data, self.gm, self.gd, self.q)
+        best, name = math.inf, ("", "")
+        for n, (k, _, _) in enumerate(self.fixed_pairs):
+            if asked is not None and not asked[n]:
+                continue
+            d = float(pin.computeDistance(self.gm, self.gd, k).min_distance)
+            if d < best:
+                best, name = d, self.pair_names[k]
+        return best, name
+
+    def fixed_bound(self, R: np.ndarray, t: np.ndarray, motion) -> np.ndarray:
+        """Lower bounds (n, n_fixed_pairs) of the distances of :meth:`closest_fixed` at grasp poses
+        ``(R, t)`` ((n, 3, 3), (n, 3), scene frame) moved by ``motion``: each gripper shape's
+        bounding sphere against each fixed shape's bounding capsule."""
+        if not self.fixed_pairs:
+            return np.empty((len(t), 0))
+        Rm, tm = np.asarray(motion.rotation), np.asarray(motion.translation)
+        centres = np.einsum("nij,gj->ngi", R, self.g_centre) + t[:, None, :]  # (n, g, 3)
+        centres = centres @ Rm.T + tm
+        g = np.array([g for _, g, _ in self.fixed_pairs])
+        caps = [self.s_capsule[k] for _, _, k in self.fixed_pairs]
+        a, b = np.array([c[0] for c in caps]), np.array([c[1] for c in caps])
+        r = np.array([c[2] for c in caps])
+        return _point_segment(centres[:, g], a, b) - r - self.g_radius[g]
+
+
+GJK_TOLERANCE = 1e-10
+"""coal's GJK tolerance for the filter's distances (its default, 1e-6, leaves the distance of two
+shapes some 1e-6 m off, by an amount that depended on the previous query's guess)."""
+
+
+def exact_distance_requests(geometry_data) -> None:
+    """Set every distance request of a Pinocchio ``GeometryData``: GJK starts from its default
+    guess (not the previous query's, so a candidate's distances depend on its pose alone, not on
+    the order the candidates are asked in) and stops at :data:`GJK_TOLERANCE`."""
+    import coal
+
+    for req in geometry_data.distanceRequests:
+        req.gjk_initial_guess = coal.GJKInitialGuess.DefaultGuess
+        with warnings.catch_warnings():  # the flag is deprecated, but Pinocchio's data sets it
+            warnings.simplefilter("ignore", DeprecationWarning)
+            req.enable_cached_gjk_guess = False
+        req.gjk_tolerance = GJK_TOLERANCE
+
+
+def _bounding_sphere(shape, placement) -> tuple[np.ndarray, float]:
+    """Centre (in the frame ``placement`` maps to) and radius of a sphere around a coal shape."""
+    shape.computeLocalAABB()
+    box = shape.aabb_local
+    lo, hi = np.asarray(box.min_, float), np.asarray(box.max_, float)
+    centre = placement.rotation @ (0.5 * (lo + hi)) + placement.translation
+    return centre, 0.5 * float(np.linalg.norm(hi - lo))
+
+
+def _bounding_capsule(shape, placement) -> tuple[np.ndarray, np.ndarray, float]:
+    """Segment ends and radius of a capsule around a coal shape's local AABB, placed: the
+    segment along the box's longest side, through its middle, the radius its half cross diagonal."""
+    shape.computeLocalAABB()
+    box = shape.aabb_local
+    lo, hi = np.asarray(box.min_, float), np.asarray(box.max_, float)
+    side = hi - lo
+    long = int(np.argmax(side))
+    mid = 0.5 * (lo + hi)
+    a, b = mid.copy(), mid.copy()
+    a[long], b[long] = lo[long], hi[long]
+    other = np.delete(side, long)
+    R, p = placement.rotation, placement.translation
+    return R @ a + p, R @ b + p, 0.5 * float(np.linalg.norm(other))
+
+
+def _point_segment(x: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Distances of points ``x`` (n, p, 3) to the segments from ``a`` to ``b`` (p, 3 each): (n, p)."""
+    ab = b - a
+    L2 = np.einsum("pi,pi->p", ab, ab)
+    rel = x - a
+    s = np.clip(np.einsum("npi,pi->np", rel, ab) / np.where(L2 > 0, L2, 1.0), 0.0, 1.0)
+    gap = rel - s[..., None] * ab
+    return np.sqrt(np.einsum("npi,npi->np", gap, gap))
 
 
 def _scene_motion_reasons(scene: Scene, motions: dict, n_steps: int) -> dict:
@@ -257,7 +370,6 @@ def check_candidates(
     -------
     CandidateFilter
     """
-    import pinocchio as pin
 
     cc = CollisionCheck() if check is None else check
     toward, n_steps, opening = cc.toward, cc.n_steps, cc.opening
@@ -268,7 +380,7 @@ def check_candidates(
     if missing:
         raise ValueError(f"motions: no motion for tasks {missing}")
     shape = qmap.Q.shape
-    out = {
+    out: dict[str, Any] = {
         "ok": np.ones(shape + (len(names),), bool),
         "reasons": np.full(shape + (len(names),), "", dtype=object),
         "dmin": np.full(shape, np.inf),
@@ -280,7 +392,7 @@ def check_candidates(
             ]
             for n, mo in motions.items()
         },
-        "shift": pin.SE3(np.eye(3), np.asarray(scene.origin, float)),
+        "origin": np.asarray(scene.origin, float),
         "names": names,
         "clearance": c,
         "toward": toward,
@@ -308,32 +420,63 @@ def check_candidates(
 
 
 def _check_site(w: _World, qmap, i: int, out: dict) -> None:
-    """Fill ``out`` for every azimuth and roll of site ``i``: the grasp pose, then each task's motion."""
+    """Fill ``out`` for every azimuth and roll of site ``i``: the grasp pose, then each task's motion.
+
+    The grasp pose takes every pair exactly.  Along a motion only the pairs with a fixed scene
+    shape can change (the gripper and the moving parts move together); a step where their
+    bound (:meth:`_World.fixed_bound`) keeps every fixed shape beyond the clearance is clear
+    without asking coal, the others are asked exactly, step by step as before.
+    """
     import pinocchio as pin
 
     c, site = out["clearance"], qmap.sites[i]
     ok, reasons = out["ok"], out["reasons"]
-    for j, az in enumerate(qmap.azimuths_rad):
-        for k, roll in enumerate(qmap.rolls_rad):
-            pose = out["shift"] * candidate_grasp_pose(site, az, roll, out["toward"])
-            d0, (g, s) = w.closest(pose, pin.SE3.Identity())
-            out["dmin"][i, j, k] = d0
-            if d0 < c:
-                ok[i, j, k] = False
-                reasons[i, j, k] = (
-                    f"grasp pose: {g} {d0 * 1e3:.1f} mm from {s} (clearance {c * 1e3:g} mm)"
-                )
-                continue
-            for t, name in enumerate(out["names"]):
-                if out["scene"][name]:
-                    ok[i, j, k, t], reasons[i, j, k, t] = False, out["scene"][name]
+    R, t = candidate_grasp_poses(site, qmap.azimuths_rad, qmap.rolls_rad, out["toward"])
+    n_az, n_roll = R.shape[:2]
+    R, t = R.reshape(-1, 3, 3), t.reshape(-1, 3) + out["origin"]
+    idx = [(j, k) for j in range(n_az) for k in range(n_roll)]
+    identity = pin.SE3.Identity()
+    poses, clear = [], np.zeros(len(idx), bool)
+    for n, (j, k) in enumerate(idx):
+        pose = pin.SE3(R[n], t[n])
+        poses.append(pose)
+        d0, (g, s) = w.closest(pose, identity)
+        out["dmin"][i, j, k] = d0
+        if d0 < c:
+            ok[i, j, k] = False
+            reasons[i, j, k] = (
+                f"grasp pose: {g} {d0 * 1e3:.1f} mm from {s} (clearance {c * 1e3:g} mm)"
+            )
+        else:
+            clear[n] = True
+    live = np.flatnonzero(clear)
+    jj, kk = np.array([idx[n][0] for n in live], int), np.array([idx[n][1] for n in live], int)
+    for tk, name in enumerate(out["names"]):
+        if out["scene"][name]:
+            ok[i, jj, kk, tk], reasons[i, jj, kk, tk] = False, out["scene"][name]
+            continue
+        steps = out["steps"][name]
+        # (step, live pose, fixed pair): the pair may come within the clearance there
+        near = np.array([w.fixed_bound(R[live], t[live], M) < c + _BOUND_SLACK_M for _, M in steps])
+        near = near.reshape(len(steps), len(live), len(w.fixed_pairs))
+        for m in np.flatnonzero(near.any(axis=(0, 2))):
+            n = live[m]
+            for (where, M), asked in zip(steps, near[:, m], strict=True):
+                if not asked.any():
                     continue
-                for a, M in out["steps"][name]:
-                    d, (g, s) = w.closest(pose, M)
-                    if d < c:
-                        ok[i, j, k, t] = False
-                        reasons[i, j, k, t] = f"{name} motion at {a}: {g} {d * 1e3:.1f} mm from {s}"
-                        break
+                d, (g, s) = w.closest_fixed(poses[n], M, asked)
+                if d < c:
+                    j, k = idx[n]
+                    ok[i, j, k, tk] = False
+                    reasons[i, j, k, tk] = (
+                        f"{name} motion at {where}: {g} {d * 1e3:.1f} mm from {s}"
+                    )
+                    break
+
+
+_BOUND_SLACK_M = 1e-9
+"""A step is asked exactly unless its bound clears the clearance by this much (m; the bound's
+own round-off is some 1e-16 m)."""
 
 
 # -- reach and the recommendation ---------------------------------------------------------------
