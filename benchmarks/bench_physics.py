@@ -1,30 +1,136 @@
-"""Issue 9 §2, issue 17: the 200-grasp MuJoCo agreement study, its time and its ensemble figures.
+"""Issue 9 §2, issues 17 and 21: the MuJoCo agreement study, its time and its ensemble figures, and
+the physics of notebook 09 against the code before issue 21 in the same run.
 
 Every case runs with its perturbation ensemble (:data:`fracgrasp.physics.agreement.STUDY_ENSEMBLE`
 reruns with the contacts moved by 1e-9 m); a case counts as agreement only when it is ``ok``.
 Run it under ``FRACGRASP_PERTURB=<seed>`` and ``OPENBLAS_CORETYPE=Prescott`` to see another
 CPU's round-off: the counts and the median/largest difference must stay within their tolerances.
 
-Runs :func:`fracgrasp.physics.agreement.agreement_study` on 200 seeded grasps with 2 worker processes
-and, as the in-run baseline, the same study's reference solves alone (one SOCP and one LP per
-case, no simulation), and prints both times, their ratio and the agreement statistics.  The
-machine is shared: report the load average printed beside the times.
+1. **Old against new** (issue 21): the slip ramp (:func:`fracgrasp.physics.simulation.simulate_max_wrench`)
+   and the failure motion (:func:`fracgrasp.physics.failure_motion.run_case`) as they were at
+   :data:`BASELINE` (read from git, run on today's model builder and planner) and as they are,
+   one process each, on the first ``compare`` study cases and the paper's twelve failure-motion
+   cases: CPU seconds, their ratio, and the largest difference of the answers.
+2. **The study**: :func:`fracgrasp.physics.agreement.agreement_study` on ``n`` seeded grasps with
+   ``processes`` workers and, as the in-run baseline, the same study's reference solves alone
+   (one SOCP and one LP per case, no simulation).
 
-Run: ``OMP_NUM_THREADS=1 .venv/bin/python benchmarks/bench_physics.py [n] [processes]``
+The machine is shared: report the load average printed beside the times.
+
+Run: ``OMP_NUM_THREADS=1 .venv/bin/python benchmarks/bench_physics.py [n] [processes] [compare]``
+(from a git checkout: the baseline is read with ``git show``).
 """
 
 from __future__ import annotations
 
+import importlib.util
 import os
+import subprocess
 import sys
 import time
+from pathlib import Path
+
+import numpy as np
 
 from fracgrasp.grasping.conic import socp_max_wrench
 from fracgrasp.grasping.quality import max_wrench
 from fracgrasp.physics import agreement
+from fracgrasp.physics import failure_motion as fm
+from fracgrasp.physics import simulation as physics
+
+BASELINE = "c4226a1"
+"""The last commit before issue 21's changes to the ramp and the failure motion."""
+
+ROOT = Path(__file__).resolve().parents[1]
 
 
-def main(n: int = 200, processes: int = 2) -> None:
+def _baseline(module: str):
+    """``fracgrasp.physics.<module>`` as it was at :data:`BASELINE`, as a sibling module (its
+    relative imports read today's package)."""
+    path = f"fracgrasp/physics/{module}.py"
+    source = subprocess.run(
+        ["git", "-C", str(ROOT), "show", f"{BASELINE}:{path}"],
+        check=True, capture_output=True, text=True,
+    ).stdout  # fmt: skip
+    name = f"fracgrasp.physics._baseline_{module}"
+    spec = importlib.util.spec_from_loader(name, loader=None)
+    assert spec is not None
+    mod = importlib.util.module_from_spec(spec)
+    mod.__package__ = "fracgrasp.physics"
+    sys.modules[name] = mod
+    exec(compile(source, f"{BASELINE}:{path}", "exec"), mod.__dict__)
+    return mod
+
+
+def _timed(fn, items):
+    t0 = time.process_time()
+    out = [fn(x) for x in items]
+    return time.process_time() - t0, out
+
+
+def compare_ramp(n: int) -> None:
+    old = _baseline("simulation")
+    cases = [agreement.study_case(0, i) for i in range(n)]
+    for g, shape, d, _ in cases[:1]:  # imports and first-call caches out of the timing
+        old.simulate_max_wrench(g, d, shape)
+        physics.simulate_max_wrench(g, d, shape)
+
+    def run(module):
+        return lambda c: module.simulate_max_wrench(
+            c[0], c[2], c[1], run=module.SimulationRun(ensemble=agreement.STUDY_ENSEMBLE)
+        )
+
+    t_old, a = _timed(run(old), cases)
+    t_new, b = _timed(run(physics), cases)
+    same = sum(x.status == y.status for x, y in zip(a, b, strict=True))
+    both = [(x.value, y.value) for x, y in zip(a, b, strict=True) if x.status == y.status == "ok"]
+    rel = np.array([abs(y / x - 1) for x, y in both])
+    socp = np.array([y.bracket[1] for y in b])
+    med_old = np.nanmedian(
+        [abs(x.value / s - 1) if x.status == "ok" else np.nan for x, s in zip(a, socp, strict=True)]
+    )
+    med_new = np.nanmedian([abs(y.value / s - 1) if y.status == "ok" else np.nan for y, s in zip(b, socp, strict=True)])  # fmt: skip
+    print(
+        f"slip ramp with its ensemble, {n} study cases, 1 process: {BASELINE} {t_old:.1f} s CPU, "
+        f"now {t_new:.1f} s: {t_old / t_new:.2f} x"
+    )
+    print(
+        f"  same status in {same} of {n}; over the {len(both)} ok in both: largest |new / old - 1| "
+        f"{rel.max():.2e}, median {np.median(rel):.2e}; median |sim / SOCP - 1| {med_old:.2e} "
+        f"then, {med_new:.2e} now"
+    )
+
+
+def compare_failure_motion() -> None:
+    old = _baseline("failure_motion")
+    cases = [fm.paper_case(name, q) for name in ("steel", "wood", "tomato") for q in (0.3, 0.95, 1.05, 3.0)]  # fmt: skip
+    t_old, a = _timed(old.run_case, cases)
+    t_new, b = _timed(fm.run_case, cases)
+    same = sum(x["simulated"] == y["simulated"] for x, y in zip(a, b, strict=True))
+    angle = max(abs(x["result"].angle - y["result"].angle) for x, y in zip(a, b, strict=True))
+    moment = max(
+        float(np.max(np.abs(x["result"].moment - y["result"].moment)))
+        for x, y in zip(a, b, strict=True)
+    )
+    rows = sum(len(x["result"].rows) == len(y["result"].rows) for x, y in zip(a, b, strict=True))
+    print(
+        f"failure motion, the paper's {len(cases)} cases, 1 process: {BASELINE} {t_old:.1f} s CPU, "
+        f"now {t_new:.1f} s: {t_old / t_new:.2f} x"
+    )
+    print(
+        f"  same outcome in {same} of {len(cases)}, same log length in {rows}; largest difference "
+        f"of the final rotation {angle:.1e} rad, of the joint reaction {moment:.1e} N m"
+    )
+
+
+def main(n: int = 200, processes: int = 2, compare: int = 40) -> None:
+    print(f"load average (1, 5, 15 min) before the runs: {os.getloadavg()}")
+    if compare > 0:
+        compare_ramp(compare)
+        compare_failure_motion()
+        print(f"load average after the comparisons: {os.getloadavg()}")
+    if n <= 0:
+        return
     t0 = time.perf_counter()
     for i in range(n):
         grasp, _, d, _ = agreement.study_case(0, i)

@@ -18,7 +18,6 @@ from ..core.paper import MAX_ARM_M
 from ..crop.models import SOFT_FINGER_MAP_METHOD
 from ..friction.anisotropic import AnisotropicFriction, load_friction_table
 from ..friction.elliptic import EllipticFriction
-from ..grasping.conic import socp_max_wrench
 from ..grasping.grasp import Contact, Grasp, antipodal_grasp, grasp_matrix
 from ..grasping.planner import Beam, BeamSites, Fruit, MapOptions, beam_quality_map, quality_map
 from ..grasping.quality import max_wrench
@@ -26,7 +25,7 @@ from ..grasping.wrench_space import force_closure
 from ..mechanics.failure import paper_failure_wrench
 from ..mechanics.materials import paper_geometry
 from .mjcf import mujoco_tangent_angles
-from .simulation import SimulationRun, simulate_max_wrench
+from .simulation import SimulationRun, simulate_max_wrench, worker_pool
 
 __all__ = [
     "STUDY_DIRECTIONS",
@@ -201,7 +200,8 @@ def agreement_study(
         Number of cases (:func:`study_case`).
     seed : int
     processes : int
-        Worker processes (``multiprocessing``); 1 runs in this process.
+        Worker processes (:func:`fracgrasp.physics.simulation.worker_pool`, kept for the next
+        study); 1 runs in this process.
     ensemble : int
         Perturbation-ensemble members per case (:func:`fracgrasp.physics.simulate_max_wrench`).
 
@@ -219,10 +219,9 @@ def agreement_study(
 
     jobs = [(int(seed), i, int(ensemble)) for i in range(int(n))]
     if processes > 1:
-        import multiprocessing as mp
-
-        with mp.get_context("spawn").Pool(int(processes)) as pool:
-            rows = pool.map(_study_row, jobs, chunksize=max(1, len(jobs) // (4 * processes)))
+        rows = worker_pool(processes).map(
+            _study_row, jobs, chunksize=max(1, len(jobs) // (4 * processes))
+        )
     else:
         rows = [_study_row(j) for j in jobs]
     return pd.DataFrame(rows)
@@ -259,7 +258,7 @@ def contact_model_study(model: str, n: int, seed: int = 0):
             contacts=tuple(cs), max_normal_force=rng.uniform(*STUDY_FORCE_RANGE, 2)
         )
         sim = simulate_max_wrench(g, d, shape)
-        socp, lp = socp_max_wrench(g, d), max_wrench(g, d).value
+        socp, lp = sim.bracket[1], max_wrench(g, d).value  # the bracket's SOCP: the same solve
         rows.append({"case": i, "model": model, "status": sim.status, "simulated": sim.value,
                      "socp": socp, "lp": lp, "rel_socp": sim.value / socp - 1.0,
                      "rel_lp": sim.value / lp - 1.0, "reason": sim.reason})  # fmt: skip

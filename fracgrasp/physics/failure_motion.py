@@ -520,14 +520,11 @@ def run_case(case: dict) -> dict:
 
 def run_cases(cases: list, processes: int = 1) -> list:
     """:func:`run_case` of every case, in order; ``processes`` > 1 spreads them over that many
-    worker processes (``multiprocessing``, spawn), as :func:`fracgrasp.physics.agreement.agreement_study`.
+    worker processes (:func:`fracgrasp.physics.simulation.worker_pool`: the agreement study's).
     The crop cases run up to ~6 s each (a motion limit reached), so ``make reproduce``, where
     notebook 09 ends last and alone, gains a core."""
     if processes > 1 and len(cases) > 1:
-        import multiprocessing as mp
-
-        with mp.get_context("spawn").Pool(int(processes)) as pool:
-            return pool.map(run_case, cases, chunksize=1)
+        return physics.worker_pool(processes).map(run_case, cases, chunksize=1)
     return [run_case(c) for c in cases]
 
 
@@ -577,13 +574,15 @@ def _rotation_limit(p, axis) -> float:
     return out
 
 
-def crop_case(name: str) -> dict:
+def crop_case(name: str, crops: dict | None = None) -> dict:
     """A row of ``data/crops.csv``: its recommended grasp at the crop's finger limit, the
     recommended strategy's task, and the predicted Q with the friction MuJoCo simulates
     (exact cones, :func:`fracgrasp.socp_max_wrench`).  Only a row whose stem is the uniform beam
-    (``failure_model = 'uniform'``): the simulated stem breaks by that criterion."""
+    (``failure_model = 'uniform'``): the simulated stem breaks by that criterion.  ``crops`` is
+    the table of :func:`fracgrasp.crop.table.load_crops` (read here when not given; a caller
+    with many rows reads it once: it checks every row's rig logs, ~0.4 s)."""
 
-    p = load_crops()[name]
+    p = (load_crops() if crops is None else crops)[name]
     if p.failure_model != "uniform":
         raise ValueError(
             f"crop {name!r}: its stem is an {p.failure_model} joint (failure_model), and the failure "

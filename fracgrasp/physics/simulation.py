@@ -111,8 +111,10 @@ with no internal force that loads that tip with margin, creeps from either squee
 
 from __future__ import annotations
 
+import atexit
 import copy
 import math
+import multiprocessing
 from dataclasses import dataclass, field, replace
 from typing import Any
 
@@ -167,6 +169,7 @@ __all__ = [
     "SimulationRun",
     "simulate_max_wrench",
     "tip_forces",
+    "worker_pool",
 ]
 
 REFERENCE_SIDES: int = 64
@@ -980,3 +983,20 @@ def _simulate_one(plan: _Plan, gm: GraspModel, settle_steps: int) -> SimulatedWr
         ref.value, run.fn.copy(), plan.components, plan.torque_scale, kind, usage,
         tuple(plan.bracket), cand,
     )  # fmt: skip
+
+
+_POOLS: dict = {}
+
+
+def worker_pool(processes: int):
+    """A pool of ``processes`` worker processes (spawn), made on first use and kept until this
+    process exits, shared by the physics studies (:func:`fracgrasp.physics.agreement.agreement_study`,
+    :func:`fracgrasp.physics.failure_motion.run_cases`): a worker imports fracgrasp, cvxpy and MuJoCo
+    once (~3 s of CPU), not once per study (notebook 09 runs two with the same workers)."""
+    n = int(processes)
+    if n < 1:
+        raise ValueError(f"processes must be a count >= 1, got {processes!r}")
+    if n not in _POOLS:
+        _POOLS[n] = multiprocessing.get_context("spawn").Pool(n)
+        atexit.register(_POOLS[n].terminate)
+    return _POOLS[n]
