@@ -693,7 +693,10 @@ def _friction_pyramid_cached(
     phi = 2.0 * np.pi * np.arange(n_sides) / n_sides
     r = friction.mu(phi)
     tangential = np.column_stack([r * np.cos(phi), r * np.sin(phi)])
-    worst, where = _hull_worst_ratio(friction, tangential)
+    if friction.mxy == 0 and friction.mxx == friction.myy:  # a circle holds its chords: ratio 1
+        worst, where = 1.0, math.nan  # (the exact check solved one quadratic per edge: ~10 ms)
+    else:
+        worst, where = _hull_worst_ratio(friction, tangential)
     if worst <= 1.0 + _UNIT_TOL:
         worst, where = 1.0, math.nan
     shrink = np.ones(n_sides)
