@@ -111,30 +111,39 @@ def _pivot_rules(T, basis, bland: bool):
     return j, i, status
 
 
-def _pivot(T, basis, j, i):
+def _pivot(T, basis, j, i, scratch, alive):
+    """One pivot of every tableau that is ``alive``; the others stay as they are (a zero update).
+    ``scratch`` (at least T's size) holds the rank-one update, so that no pivot allocates (and
+    page-faults) an array the size of the batch's tableaux."""
     rows = np.arange(T.shape[0])
-    prow = T[rows, i, :] / T[rows, i, j][:, None]
-    col = T[rows, :, j].copy()
-    T -= col[:, :, None] * prow[:, None, :]
+    piv = np.where(alive, T[rows, i, j], 1.0)
+    prow = T[rows, i, :] / piv[:, None]
+    col = np.where(alive[:, None], T[rows, :, j], 0.0)
+    update = scratch.reshape(-1)[: T.size].reshape(T.shape)
+    np.multiply(col[:, :, None], prow[:, None, :], out=update)
+    T -= update
     T[rows, i, :] = prow
-    basis[rows, i] = j
+    basis[rows, i] = np.where(alive, j, basis[rows, i])
 
 
-def _certify(T0, T, basis, c, b_rows):
-    """Primal values recomputed from the final basis of optimal tableaux: ``(s, ok)``."""
-    B, R1, C1 = T.shape
-    R, C = R1 - 1, C1 - 1
-    cols = np.concatenate([T0[:, :R, :C], np.broadcast_to(np.eye(R), (B, R, R))], axis=2)
-    idx = np.where(basis < 0, C + np.arange(R)[None, :], basis)  # artificial of row i: column C+i
-    Bm = np.take_along_axis(cols, idx[:, None, :], axis=2)
+def _certify(T0, lps, basis, c, b_rows):
+    """Primal values recomputed from the final basis of optimal tableaux ``lps`` (rows of the
+    initial tableaux ``T0``): ``(s, ok)``."""
+    B, R = basis.shape
+    art = basis < 0
+    # the basis matrix: column q is T0's column basis[q], or e_q for row q's artificial
+    struct = T0[
+        lps[:, None, None], np.arange(R)[None, :, None], np.where(art, 0, basis)[:, None, :]
+    ]
+    Bm = np.where(art[:, None, :], np.eye(R)[None], struct)
     try:
         x = np.linalg.solve(Bm, b_rows[:, :, None])[:, :, 0]
     except np.linalg.LinAlgError:
         return np.full(B, np.nan), np.zeros(B, dtype=bool)
-    cost = np.concatenate([c, np.zeros((B, C - c.shape[1] + R))], axis=1)
-    s = np.einsum("bi,bi->b", np.take_along_axis(cost, idx, axis=1), x)
+    m = c.shape[1]  # only the generators have a cost; slacks and artificials have none
+    cost = np.where(basis < m, np.take_along_axis(c, np.clip(basis, 0, m - 1), axis=1), 0.0)
+    s = np.einsum("bi,bi->b", np.where(art, 0.0, cost), x)
     scale = np.maximum(np.abs(b_rows).max(axis=1), 1.0)
-    art = basis < 0
     ok = np.all(x >= -1e-9 * scale[:, None], axis=1) & np.all(
         ~art | (np.abs(x) <= 1e-9 * scale[:, None]), axis=1
     )
@@ -234,13 +243,13 @@ def _simplex_chunk(Wr, A, b, d, max_pivots):
     r = Wr.shape[1]
     b_rows = np.concatenate([np.zeros((B, r - 1)), b], axis=1)
     s = np.full(B, np.nan)
-    open_ = np.arange(B)
+    open_ = np.arange(B)  # the LP of each tableau in T
+    alive = np.ones(B, dtype=bool)  # tableaux still pivoting (the others wait to be dropped)
     certified = np.zeros(B, dtype=bool)
+    scratch = np.empty(T.size)
     for it in range(max_pivots):
-        if open_.size == 0:
-            break
         j, i, status = _pivot_rules(T, basis, bland=it >= max_pivots // 2)
-        done = status != 0
+        done = (status != 0) & alive
         if np.any(done):
             fin = open_[done]
             unb = status[done] == 2
@@ -248,16 +257,17 @@ def _simplex_chunk(Wr, A, b, d, max_pivots):
             certified[fin[unb]] = True
             opt = np.nonzero(done)[0][~unb]
             if opt.size:
-                val, ok = _certify(
-                    T0[open_[opt]], T[opt], basis[opt], c[open_[opt]], b_rows[open_[opt]]
-                )
-                s[open_[opt]] = val
-                certified[open_[opt]] = ok
-            keep = ~done
-            T, basis, j, i, open_ = T[keep], basis[keep], j[keep], i[keep], open_[keep]
-            if open_.size == 0:
+                lps = open_[opt]
+                val, ok = _certify(T0, lps, basis[opt], c[lps], b_rows[lps])
+                s[lps] = val
+                certified[lps] = ok
+            alive &= ~done
+            if 8 * np.count_nonzero(~alive) >= alive.size:  # drop them in bulk: fewer copies
+                T, basis, j, i, open_ = T[alive], basis[alive], j[alive], i[alive], open_[alive]
+                alive = alive[alive]
+            if not alive.any():
                 break
-        _pivot(T, basis, j, i)
+        _pivot(T, basis, j, i, scratch, alive)
     bad = np.nonzero(~certified)[0]
     for k in bad:
         s[k] = _highs_one(Wr[k], A[k], b[k], d[k])
