@@ -25,7 +25,8 @@ Each ring map is 25 sites x 20 rolls x 20 azimuths; the engine computes it whole
 (``fracgrasp.grasping.engine.max_wrench_batch``, best of ``--repeat``), the baseline is one
 ``scipy.optimize.linprog`` (HiGHS) per candidate and direction through
 ``fracgrasp.max_wrench``, on the first ``--lp-subset`` candidates, scaled linearly to the map
-(the output says so).  Answers are compared on every candidate the baseline solved, and the
+(the output says so).  Times are CPU time (``time.process_time``, all threads), so that
+another process on the shared cores slows neither side of a ratio.  Answers are compared on every candidate the baseline solved, and the
 engine runs twice, with its compiled loops (numba, :mod:`fracgrasp.grasping.kernels`) and
 without (``FRACGRASP_NUMBA=0``, the pure numpy path), whose answers are compared too.
 
@@ -156,9 +157,9 @@ def _engine(grasps, R, t, comp, repeat: int, compiled: bool):
     try:
         times = []
         for _ in range(repeat):
-            t0 = time.perf_counter()
+            t0 = time.process_time()
             res = max_wrench_batch(grasps, (R, t), TASKS, comp)
-            times.append(time.perf_counter() - t0)
+            times.append(time.process_time() - t0)
     finally:
         if old is None:
             os.environ.pop(kernels.ENV_SWITCH)
@@ -175,7 +176,7 @@ def run_case(name: str, repeat: int, lp_subset: int) -> dict:
     t_fast, times, res = runs[paths[0]]
     n_cand = len(grasps) * N
     done, ref, got = 0, [], []
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     for g, grasp in enumerate(grasps):
         for j in range(N):
             if done >= lp_subset:
@@ -185,7 +186,7 @@ def run_case(name: str, repeat: int, lp_subset: int) -> dict:
             ref.append([fg.max_wrench(gk, d, comp, program=prog).value for d in TASKS])
             got.append(res.values[g, j])
             done += 1
-    t_lp = time.perf_counter() - t0
+    t_lp = time.process_time() - t0
     ref, got = np.array(ref), np.array(got)
     rel = float(np.max(np.abs(got - ref) / np.maximum(np.abs(ref), 1e-12)))
     t_lp_full = t_lp * n_cand / done
@@ -194,6 +195,7 @@ def run_case(name: str, repeat: int, lp_subset: int) -> dict:
     return dict(
         name=name,
         method=res.method,
+        method_numpy=runs[False][2].method,
         fallback=res.n_fallback,
         n=n_cand,
         t_fast=t_fast,
@@ -218,8 +220,9 @@ def main(argv=None) -> None:
     print(f"load average before: {os.getloadavg()[0]:.2f} (1 min) on {os.cpu_count()} cores")
     print(f"compiled loops (numba): {'yes' if kernels.enabled() else 'no'}")
     head = (
-        f"{'case':<16} {'method':<8} {'engine s':>9} {'numpy s':>8} {'HiGHS s':>8} "
-        f"{'ratio':>6} {'ratio np':>8} {'diff HiGHS':>10} {'diff paths':>10} {'fallbacks':>9}"
+        f"{'case':<16} {'method':<8} {'engine s':>9} {'method np':<9} {'numpy s':>8} "
+        f"{'HiGHS s':>8} {'ratio':>6} {'ratio np':>8} {'diff HiGHS':>10} {'diff paths':>10} "
+        f"{'fallbacks':>9}"
     )
     print(head)
     worst, rows = 0.0, []
@@ -228,16 +231,19 @@ def main(argv=None) -> None:
         rows.append(r)
         worst = max(worst, r["rel"], r["paths_rel"])
         print(
-            f"{r['name']:<16} {r['method']:<8} {r['t_fast']:9.3f} {r['t_numpy']:8.3f} "
-            f"{r['t_lp_full']:8.1f} {r['ratio']:5.0f}x {r['ratio_numpy']:7.0f}x "
+            f"{r['name']:<16} {r['method']:<8} {r['t_fast']:9.3f} {r['method_numpy']:<9} "
+            f"{r['t_numpy']:8.3f} {r['t_lp_full']:8.1f} {r['ratio']:5.0f}x {r['ratio_numpy']:7.0f}x "
             f"{r['rel']:10.1e} {r['paths_rel']:10.1e} {r['fallback']:9d}",
             flush=True,
         )
     slow = min(rows, key=lambda r: r["ratio"])
+    slow_np = min(rows, key=lambda r: r["ratio_numpy"])
+    path = "numba" if kernels.numba is not None else "numpy (numba not installed)"
     print(
-        f"slowest relative to HiGHS: {slow['name']} ({slow['ratio']:.0f}x, method {slow['method']}); "
-        f"HiGHS on the first {args.lp_subset} candidates x 3 of each case, scaled to all; "
-        f"engine times best of {args.repeat}"
+        f"slowest relative to HiGHS, {path}: {slow['name']} ({slow['ratio']:.0f}x, method "
+        f"{slow['method']}); numpy path: {slow_np['name']} ({slow_np['ratio_numpy']:.0f}x, "
+        f"method {slow_np['method_numpy']}); HiGHS on the first {args.lp_subset} candidates x 3 "
+        f"of each case, scaled to all; engine times best of {args.repeat}; CPU seconds"
     )
     print(f"load average after: {os.getloadavg()[0]:.2f} (1 min)")
     ok = worst <= 1e-6
