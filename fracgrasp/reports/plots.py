@@ -25,7 +25,8 @@ cheap.  Sections, one per owner of the results they draw:
 * an independent physics engine (notebook 09): :func:`plot_physics_agreement`,
   :func:`plot_soft_finger_maps`, :func:`plot_mujoco_failure`;
 * crop reports and sweeps (notebook 07, ``fracgrasp sweep``):
-  :func:`plot_failure_envelope`, :func:`plot_friction`, :func:`plot_q_map`,
+  :func:`plot_failure_envelope` (an abscission row's: :func:`plot_joint_envelope`),
+  :func:`plot_friction`, :func:`plot_q_map`,
   :func:`plot_gws`, :func:`plot_sweep`; the explorer's :func:`plot_plan_overview` (notebook 08);
   a plant scene's filters and P(success) (notebook 10):
   :func:`plot_scene_filter`, :func:`plot_p_success`.
