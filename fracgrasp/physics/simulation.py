@@ -115,6 +115,7 @@ import atexit
 import copy
 import math
 import multiprocessing
+import signal
 from dataclasses import dataclass, field, replace
 from typing import Any
 
@@ -997,6 +998,14 @@ def worker_pool(processes: int):
     if n < 1:
         raise ValueError(f"processes must be a count >= 1, got {processes!r}")
     if n not in _POOLS:
-        _POOLS[n] = multiprocessing.get_context("spawn").Pool(n)
+        _POOLS[n] = multiprocessing.get_context("spawn").Pool(n, _ignore_interrupts)
         atexit.register(_POOLS[n].terminate)
     return _POOLS[n]
+
+
+def _ignore_interrupts() -> None:
+    """A worker's initializer: SIGINT is the parent's to handle.  A Jupyter kernel is interrupted
+    before it shuts down, and the signal reaches its process group: idle workers printed a
+    KeyboardInterrupt traceback each at the end of every notebook run that used them.  The parent
+    stops them at exit (``terminate``) or on its own Ctrl-C."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
