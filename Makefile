@@ -53,8 +53,8 @@ browser:
 ## one run shows every failure; make test fails if any step did.  The steps run two at a time
 ## (TEST_JOBS, the machine's two cores; each step's output whole when it ends, -Otarget) and each
 ## prints its wall time ("[step: N s]").
-# Longest first, so that two jobs end at about the same time: the slow tier (test-coretype), the
-# notebooks (then the docs and their pages), the unit tier, the round-off runs.
+# Longest first, so that two jobs end at about the same time: the slow tier (test-coretype, two
+# jobs), the notebooks (then the docs and their pages), the unit tier, the round-off runs.
 TEST_STEPS := test-coretype test-notebooks test-docs test-browser test-unit test-perturbed test-lab lint
 TEST_JOBS ?= 2
 # Another CPU changes the last digits of every number (BLAS kernels, SIMD paths).  The physics
@@ -93,14 +93,21 @@ test-perturbed: $(addprefix test-perturbed-,$(PERTURB_SEEDS))
 $(addprefix test-perturbed-,$(PERTURB_SEEDS)): test-perturbed-%: $(STAMP)
 	$(call timed,FRACGRASP_PERTURB=$* OPENBLAS_CORETYPE=$(word $*,$(OTHER_CORETYPES)) FRACGRASP_QUICK=1 $(PY) -m pytest -q -m "not slow" $(PHYSICS_TESTS) --nbmake --nbmake-timeout=600 notebooks/09_physics_check.ipynb)
 
-# Two jobs, so that make can run the slow tier beside the rest.
-test-coretype: test-coretype-slow test-coretype-default
+# Three jobs, so that make can run the slow tier beside the rest: its batch files (processes and
+# kernels: SLOW_BATCH_TESTS) and its other files are two jobs of about equal length (the slow tier
+# in one job was make test's long pole, ~270 s against ~140 s for the next step).
+test-coretype: test-coretype-slow test-coretype-slow-batch test-coretype-default
+SLOW_BATCH_TESTS := tests/test_batch.py tests/test_batch_faults.py
 test-coretype-slow: $(STAMP)
-	$(call timed,$(CORETYPE) $(PY) -m pytest tests -q -m "slow and not browser and not notebook")
+	$(call timed,$(CORETYPE) $(PY) -m pytest tests -q -m "slow and not browser and not notebook" $(addprefix --ignore=,$(SLOW_BATCH_TESTS)))
+test-coretype-slow-batch: $(STAMP)
+	$(call timed,$(CORETYPE) $(PY) -m pytest -q -m "slow and not browser and not notebook" $(SLOW_BATCH_TESTS))
 test-coretype-default: $(STAMP)
 	$(call timed,$(CORETYPE) $(PY) -m pytest -q -m "not slow and not browser and not notebook" $(CORETYPE_TESTS))
 
-# the default and notebook tiers and the doctests, with this machine's kernels (slow: test-coretype)
+# the default and notebook tiers and the doctests, with this machine's kernels (slow: test-coretype);
+# make unit runs the same without the notebook tier, in two processes (make test's steps already
+# keep both cores busy, so here it is one process: no module is imported or set up twice)
 test-unit: $(STAMP)
 	$(call timed,FRACGRASP_QUICK=1 OMP_NUM_THREADS=1 $(PY) -m pytest tests fracgrasp --doctest-modules -m "not browser and not slow")
 
@@ -119,20 +126,22 @@ test-browser: docs-site
 test-lab: $(STAMP)
 	$(call timed,FRACGRASP_QUICK=1 $(PY) -m pytest tests/test_lab.py -m browser)
 
-# The unit tier as two pytest processes at once, one a core, each every other test
-# (FRACGRASP_TEST_SHARD, tests/conftest.py): in one process it took ~100 s at load 1 (880 tests,
-# none above 5 s: a long tail, not a few slow tests to mark).
+# The unit tier and the package's doctests (as test-unit runs them, without the notebook tier)
+# as two pytest processes at once, one a core, each a set of whole files (FRACGRASP_TEST_SHARD,
+# tests/conftest.py, balanced by the seconds in tests/shard_weights.json): in one process the tier
+# takes ~110 s of CPU (1,200 tests, none above ~5 s: a long tail, not a few slow tests to mark).
+# Whole files, so that each test module is imported and its fixtures built in one shard only.
 UNIT_SHARDS := 0 1
 unit: numba-cache
 	@$(MAKE) --no-print-directory -j2 -Otarget $(addprefix unit-shard-,$(UNIT_SHARDS))
 
 $(addprefix unit-shard-,$(UNIT_SHARDS)): unit-shard-%: $(STAMP)
-	FRACGRASP_TEST_SHARD=$*/$(words $(UNIT_SHARDS)) FRACGRASP_QUICK=1 OMP_NUM_THREADS=1 $(PY) -m pytest tests -m "not slow and not browser and not notebook"
+	FRACGRASP_TEST_SHARD=$*/$(words $(UNIT_SHARDS)) FRACGRASP_QUICK=1 OMP_NUM_THREADS=1 $(PY) -m pytest tests fracgrasp --doctest-modules -m "not slow and not browser and not notebook"
 
 # here, below the names they use (.PHONY expands its list where it stands); static pattern rules,
 # since make looks for no implicit rule of a phony target
 .PHONY: $(TEST_STEPS) $(addprefix test-perturbed-,$(PERTURB_SEEDS)) test-coretype-slow \
-	test-coretype-default $(addprefix unit-shard-,$(UNIT_SHARDS))
+	test-coretype-slow-batch test-coretype-default $(addprefix unit-shard-,$(UNIT_SHARDS))
 
 ## make reproduce: execute every numbered notebook with papermill (outputs in build/), figures in figures/,
 ## and the crop batch: one HTML report per row of data/crops.csv and reports/index.html.

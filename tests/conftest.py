@@ -11,7 +11,9 @@ import hashlib
 import os
 import pickle
 import sys
+from pathlib import Path
 
+import _shards
 import pytest
 from hypothesis import settings
 
@@ -26,22 +28,47 @@ settings.register_profile("fracgrasp", deadline=None, derandomize=True, print_bl
 settings.load_profile("fracgrasp")
 
 
+def _shard() -> tuple[int | None, dict[str, int] | None]:
+    """``FRACGRASP_TEST_SHARD=k/n``: k and each candidate file's shard (None, None without it)."""
+    text = os.environ.get("FRACGRASP_TEST_SHARD")
+    if not text:
+        return None, None
+    try:
+        k, n = _shards.parse_shard(text)
+    except ValueError as exc:
+        raise pytest.UsageError(str(exc)) from None
+    return k, _shards.assign(_shards.candidate_files(), n, _shards.load_weights())
+
+
+SHARD, SHARD_FILES = _shard()
+"""This process runs shard SHARD's files (tests/_shards.py) when FRACGRASP_TEST_SHARD is set."""
+
+
+def pytest_ignore_collect(collection_path, config):
+    """A test module of another shard is not even imported (its imports and fixtures cost)."""
+    if SHARD_FILES is None:
+        return None
+    name = _shards.relative(collection_path)
+    if name in SHARD_FILES and SHARD_FILES[name] != SHARD:
+        return True
+    return None
+
+
 @pytest.hookimpl(trylast=True)  # after -m and -k have deselected theirs
 def pytest_collection_modifyitems(config, items):
-    """``FRACGRASP_TEST_SHARD=k/n`` keeps every n-th selected test from the k-th (0-based).
+    """``FRACGRASP_TEST_SHARD=k/n`` keeps the tests of the k-th (0-based) of n sets of files.
 
-    ``make unit`` runs the tier as two such processes at once, one a core: its ~900 tests hold
-    no test above ~5 s, a long tail that no slow mark removes.  Neighbours go to different shards,
-    so a parametrised test's cases, and the costly files' tests, are shared out evenly.
+    ``make unit`` runs the tier as two such processes at once, one a core: its ~1,200 tests are
+    a long tail that no slow mark removes.  Whole files go to a shard (tests/_shards.py, balanced
+    by measured seconds), so each module is imported and its fixtures built in one shard only;
+    doctests of the package (collected by both) go by their module the same way.  A file that
+    is in no table (new since the process started) runs in shard 0.
     """
-    shard = os.environ.get("FRACGRASP_TEST_SHARD")
-    if not shard:
+    if SHARD_FILES is None:
         return
-    k, n = (int(x) for x in shard.split("/"))
-    if not 0 <= k < n:
-        raise pytest.UsageError(f"FRACGRASP_TEST_SHARD must be k/n with 0 <= k < n, got {shard!r}")
-    config.hook.pytest_deselected(items=[t for i, t in enumerate(items) if i % n != k])
-    items[:] = items[k::n]
+    mine = [SHARD_FILES.get(_shards.relative(t.path) or "", 0) == SHARD for t in items]
+    config.hook.pytest_deselected(items=[t for t, m in zip(items, mine, strict=True) if not m])
+    items[:] = [t for t, m in zip(items, mine, strict=True) if m]
 
 
 @pytest.fixture(scope="session")
@@ -86,8 +113,9 @@ def tomato_section():
     return fg.paper_section("tomato")
 
 
-COMPUTED = paths.BUILD / "test-cache"
-"""Where ``computed`` keeps its results between runs (``make clean`` removes it)."""
+COMPUTED = Path(os.environ.get("FRACGRASP_TEST_CACHE") or paths.BUILD / "test-cache")
+"""Where ``computed`` keeps its results between runs (``make clean`` removes it);
+``FRACGRASP_TEST_CACHE`` names another folder (an empty one times a fresh clone's run)."""
 
 NUMERIC_ENVIRONMENT = (
     "FRACGRASP_QUICK",

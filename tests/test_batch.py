@@ -12,6 +12,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import shutil
 from html.parser import HTMLParser
 
 import nbformat
@@ -218,6 +219,7 @@ def test_rerun_with_nothing_changed_does_no_work(local_run, code):
 @pytest.mark.slow
 def test_a_changed_row_or_code_reruns_only_what_changed(local_run, code, table, tmp_path):
     out, jobs, _ = local_run
+    out = shutil.copytree(out, tmp_path / "out")  # a copy: the other tests read the run unchanged
     changed = [
         j
         if j.name != "tomato"
@@ -246,8 +248,6 @@ def test_dask_and_local_give_the_same_index(local_run, table, code, tmp_path):
 
     out, _, _ = local_run
     jobs = batch.crop_jobs(table, overrides=TINY)
-    (out / "tomato").rename(tmp_path / "moved")  # undo the bruise-limit change of the test above
-    batch.run_batch(jobs, out, batch.BatchOptions("serial", code=code, progress=False))
     dask_out = tmp_path / "dask"
     # An existing cluster given by its address, as `--scheduler tcp://host:port` does.
     with LocalCluster(
