@@ -151,6 +151,7 @@ class _World:
         self.gm.removeAllCollisionPairs()
         self.pair_names: list[tuple[str, str]] = []
         self.fixed_pairs = []  # (pair index, gripper shape, scene shape) of the fixed scene shapes
+        self.all_pairs = []  # (pair index, gripper shape, scene shape) of every pair
         for g, (gi, group, name) in enumerate(
             zip(self.g_ids, self.geo.groups, self.geo.names, strict=True)
         ):
@@ -158,6 +159,7 @@ class _World:
                 if group == "fingers" and s.name == grasped:
                     continue
                 self.gm.addCollisionPair(pin.CollisionPair(gi, si))
+                self.all_pairs.append((len(self.pair_names), g, k))
                 if self.fixed[k]:
                     self.fixed_pairs.append((len(self.pair_names), g, k))
                 self.pair_names.append((f"{name} ({group})", s.name))
@@ -193,20 +195,50 @@ class _World:
                 best, name = d, self.pair_names[k]
         return best, name
 
+    def closest_at_rest(self, grasp_pose, bound: np.ndarray) -> tuple[float, tuple]:
+        """:meth:`closest` at the grasp pose (the plant at rest), the same distance and pair,
+        asking coal only for the pairs whose lower bound ``bound`` (one per pair of
+        ``self.all_pairs``, :meth:`bounds`) does not exceed the smallest distance found so far
+        (nearest bound first; of equal distances the first pair, as ``computeDistances``)."""
+        pin = self.pin
+        self.q[:7] = pin.SE3ToXYZQUAT(grasp_pose)
+        self.q[7:] = _REST
+        pin.updateGeometryPlacements(self.model, self.data, self.gm, self.gd, self.q)
+        best, first = math.inf, -1
+        for n in np.argsort(bound, kind="stable"):
+            if bound[n] - _BOUND_SLACK_M > best:
+                break
+            k = self.all_pairs[n][0]
+            d = float(pin.computeDistance(self.gm, self.gd, k).min_distance)
+            if d < best or (d == best and k < first):
+                best, first = d, k
+        return best, self.pair_names[first]
+
     def fixed_bound(self, R: np.ndarray, t: np.ndarray, motion) -> np.ndarray:
         """Lower bounds (n, n_fixed_pairs) of the distances of :meth:`closest_fixed` at grasp poses
         ``(R, t)`` ((n, 3, 3), (n, 3), scene frame) moved by ``motion``: each gripper shape's
         bounding sphere against each fixed shape's bounding capsule."""
-        if not self.fixed_pairs:
+        return self.bounds(R, t, motion, self.fixed_pairs)
+
+    def bounds(self, R: np.ndarray, t: np.ndarray, motion, pairs) -> np.ndarray:
+        """Lower bounds (n, len(pairs)) of the distances of ``pairs`` (``(pair, g, k)`` of
+        :meth:`pairs`) at grasp poses ``(R, t)`` moved by ``motion`` (None: at rest), the fixed
+        shapes where they are and the moving ones at rest (the distance of a gripper shape to a
+        moving shape does not change along a motion)."""
+        if not pairs:
             return np.empty((len(t), 0))
-        Rm, tm = np.asarray(motion.rotation), np.asarray(motion.translation)
         centres = np.einsum("nij,gj->ngi", R, self.g_centre) + t[:, None, :]  # (n, g, 3)
-        centres = centres @ Rm.T + tm
-        g = np.array([g for _, g, _ in self.fixed_pairs])
-        caps = [self.s_capsule[k] for _, _, k in self.fixed_pairs]
+        if motion is not None:
+            centres = centres @ np.asarray(motion.rotation).T + np.asarray(motion.translation)
+        g = np.array([g for _, g, _ in pairs])
+        caps = [self.s_capsule[k] for _, _, k in pairs]
         a, b = np.array([c[0] for c in caps]), np.array([c[1] for c in caps])
         r = np.array([c[2] for c in caps])
         return _point_segment(centres[:, g], a, b) - r - self.g_radius[g]
+
+
+_REST = np.array([0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0])
+"""``SE3ToXYZQUAT`` of the identity: the moving plant parts at rest."""
 
 
 GJK_TOLERANCE = 1e-10
@@ -435,12 +467,12 @@ def _check_site(w: _World, qmap, i: int, out: dict) -> None:
     n_az, n_roll = R.shape[:2]
     R, t = R.reshape(-1, 3, 3), t.reshape(-1, 3) + out["origin"]
     idx = [(j, k) for j in range(n_az) for k in range(n_roll)]
-    identity = pin.SE3.Identity()
+    rest = w.bounds(R, t, None, w.all_pairs)
     poses, clear = [], np.zeros(len(idx), bool)
     for n, (j, k) in enumerate(idx):
         pose = pin.SE3(R[n], t[n])
         poses.append(pose)
-        d0, (g, s) = w.closest(pose, identity)
+        d0, (g, s) = w.closest_at_rest(pose, rest[n])
         out["dmin"][i, j, k] = d0
         if d0 < c:
             ok[i, j, k] = False
