@@ -171,7 +171,7 @@ def _engine(grasps, R, t, comp, repeat: int, compiled: bool):
 def run_case(name: str, repeat: int, lp_subset: int) -> dict:
     grasps, R, t, comp = case_batch(name)
     N = R.shape[1]
-    paths = [True, False] if kernels.numba is not None else [False]
+    paths = [True, False] if kernels.available() else [False]
     runs = {c: _engine(grasps, R, t, comp, repeat, c) for c in paths}
     t_fast, times, res = runs[paths[0]]
     n_cand = len(grasps) * N
@@ -238,7 +238,7 @@ def main(argv=None) -> None:
         )
     slow = min(rows, key=lambda r: r["ratio"])
     slow_np = min(rows, key=lambda r: r["ratio_numpy"])
-    path = "numba" if kernels.numba is not None else "numpy (numba not installed)"
+    path = "numba" if kernels.available() else "numpy (numba not installed)"
     print(
         f"slowest relative to HiGHS, {path}: {slow['name']} ({slow['ratio']:.0f}x, method "
         f"{slow['method']}); numpy path: {slow_np['name']} ({slow_np['ratio_numpy']:.0f}x, "

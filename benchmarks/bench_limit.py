@@ -144,7 +144,7 @@ def main(argv=None) -> None:
         f"facets per set: {n_fac:.1f} on average (Qhull), {counted_facets} counted; the flops "
         f"executed are about {executed:.0f} per wrench, limit {limit_exec_us * 1e3:.1f} ns"
     )
-    paths = [True, False] if kernels.numba is not None else [False]
+    paths = [True, False] if kernels.available() else [False]
     rows, answers = [], {}
     for compiled in paths:
         name = "numba" if compiled else "numpy"

@@ -3,6 +3,8 @@ both the ones HiGHS gives, on grasps in general position (benchmarks/bench_engin
 
 from __future__ import annotations
 
+import os
+import subprocess
 import sys
 from pathlib import Path
 
@@ -16,7 +18,9 @@ from fracgrasp.grasping.engine import max_wrench_batch, support_reach
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
 from bench_engine import TASKS, crs_kwargs, sphere_grasp, sphere_placements  # noqa: E402
 
-needs_numba = pytest.mark.skipif(kernels.numba is None, reason="numba (extra 'fast') not installed")
+needs_numba = pytest.mark.skipif(
+    not kernels.available(), reason="numba (extra 'fast') not installed"
+)
 
 
 def _both_paths(monkeypatch, fn):
@@ -40,18 +44,37 @@ def test_switch_reads_the_environment(monkeypatch):
     monkeypatch.setenv(kernels.ENV_SWITCH, "0")
     assert not kernels.enabled()
     monkeypatch.setenv(kernels.ENV_SWITCH, "1")
-    assert kernels.enabled() == (kernels.numba is not None)
+    assert kernels.enabled() == kernels.available()
 
 
 def test_warm_loads_every_kernel():
     """``warm`` compiles or loads every loop (a warm cache: about a second) and is a no-op
     without numba."""
     assert kernels.warm() >= 0.0
-    if kernels.numba is not None:
+    if kernels.available():
         assert all(
             f.signatures
             for f in (kernels.simplex_solve, kernels.planar_reach, kernels.thin_normals)
         )
+
+
+def test_numba_is_imported_by_the_first_use_not_by_the_package():
+    """``import fracgrasp`` leaves numba unimported (about 0.75 s of CPU per process); the first
+    :func:`kernels.enabled` that is True imports it and turns the loops into dispatchers."""
+    code = (
+        "import sys, fracgrasp\n"
+        "from fracgrasp.grasping import kernels\n"
+        "print('numba' in sys.modules, kernels.numba is None)\n"
+        "on = kernels.enabled()\n"
+        "print(on, 'numba' in sys.modules, hasattr(kernels.planar_reach, 'signatures'))\n"
+    )
+    env = {**os.environ, kernels.ENV_SWITCH: "1"}
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True, env=env
+    ).stdout.split("\n")
+    assert out[0] == "False True"
+    have = str(kernels.available())
+    assert out[1] == f"{have} {have} {have}"
 
 
 CASES = {

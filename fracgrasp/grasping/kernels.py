@@ -22,32 +22,68 @@ once more, one LP or one projected set at a time, as plain loops that numba comp
 
 numba is the optional dependency ``fast`` (``pip install fracgrasp[fast]``).  Without it, or with
 the environment variable ``FRACGRASP_NUMBA=0``, :func:`enabled` is False and the engine takes its
-numpy path.  The functions are compiled on first use and cached on disk (``cache=True``: next to
-this file, or under ``NUMBA_CACHE_DIR``), so a later process loads them instead of compiling.
+numpy path.  numba itself is imported by the first :func:`enabled` that is True (or by
+:func:`warm`), not by this module: its import costs about 0.75 s of CPU, a third of
+``import fracgrasp``, which a process that never runs the engine (a validation, most tests) need
+not pay.  That call turns the functions here into numba dispatchers (read them as
+``kernels.name`` after :func:`enabled`, never ``from kernels import name``); each is compiled on
+its first call and cached on disk (``cache=True``: next to this file, or under
+``NUMBA_CACHE_DIR``), so a later process loads it instead of compiling.
 """
 
 from __future__ import annotations
 
+import importlib.util
 import os
+import threading
 import time
+from typing import Any
 
 import numpy as np
 
-try:
-    import numba
-except ImportError:  # the optional dependency ``fast``: the numpy path serves
-    numba = None  # type: ignore[assignment]
+__all__ = ["ROW", "available", "enabled", "planar_reach", "simplex_solve", "thin_normals", "warm"]
 
-__all__ = ["ROW", "enabled", "planar_reach", "simplex_solve", "thin_normals", "warm"]
+numba: Any = None
+"""The numba module once :func:`enabled` or :func:`warm` has loaded it; None before, or without it."""
+
+_INSTALLED = importlib.util.find_spec("numba") is not None  # the optional dependency ``fast``
+_TO_COMPILE: list[str] = []  # names of the functions below that numba compiles (:func:`_jit`)
+_LOCK = threading.Lock()
 
 ENV_SWITCH = "FRACGRASP_NUMBA"
 """Environment variable: ``0`` sends the engine down its numpy path even when numba is installed."""
 
 
+def available() -> bool:
+    """True when numba is installed (the optional dependency ``fast``), loaded or not."""
+    return _INSTALLED
+
+
 def enabled() -> bool:
     """True when the compiled loops are used: numba imports and ``FRACGRASP_NUMBA`` is not ``0``
-    (read at each call, so a test or a benchmark can switch paths in one process)."""
-    return numba is not None and os.environ.get(ENV_SWITCH, "1").strip() != "0"
+    (read at each call, so a test or a benchmark can switch paths in one process).  The first
+    True loads numba and the dispatchers (:func:`_load`)."""
+    return os.environ.get(ENV_SWITCH, "1").strip() != "0" and _load()
+
+
+def _load() -> bool:
+    """Import numba and replace each function of :data:`_TO_COMPILE` by its dispatcher, once;
+    False without numba (or with an installation that does not import)."""
+    global numba, _INSTALLED
+    if numba is not None or not _INSTALLED:
+        return numba is not None
+    with _LOCK:
+        if numba is None:
+            try:
+                import numba as nb  # third-party, on first use: see the module docstring
+            except ImportError:  # installed but broken: the numpy path serves
+                _INSTALLED = False
+                return False
+            space = globals()
+            for name in _TO_COMPILE:  # all rebound before any compiles: calls see dispatchers
+                space[name] = nb.njit(cache=True, nogil=True)(space[name])
+            numba = nb
+    return True
 
 
 def warm() -> float:
@@ -58,9 +94,9 @@ def warm() -> float:
     starts several processes at once can call this once before them, so that they load the
     cache instead of each compiling it.  Without numba it returns 0 and does nothing.
     """
-    if numba is None:
-        return 0.0
     t0 = time.perf_counter()
+    if not _load():
+        return 0.0
     rng = np.random.default_rng(0)
     W, A = rng.normal(size=(1, 3, 6)), np.abs(rng.normal(size=(1, 2, 6)))
     d = np.array([[0.6, 0.8, 0.0]])
@@ -74,11 +110,11 @@ def warm() -> float:
 
 
 def _jit(fn):
-    """``numba.njit(cache=True)`` when numba is installed; the plain function otherwise (slow,
-    used by no caller: the engine checks :func:`enabled` first)."""
-    if numba is None:
-        return fn
-    return numba.njit(cache=True, nogil=True)(fn)
+    """Mark ``fn`` for ``numba.njit(cache=True, nogil=True)`` (done by :func:`_load`); until then,
+    or without numba, it is the plain function (slow, used by no caller: the engine checks
+    :func:`enabled` first)."""
+    _TO_COMPILE.append(fn.__name__)
+    return fn
 
 
 @_jit
