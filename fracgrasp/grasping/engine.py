@@ -682,6 +682,12 @@ def max_wrench_batch(
     if method not in METHODS:
         raise ValueError(f"method must be one of {METHODS}, got {method!r}")
     rows = list(components_rows(components))
+    if len(rows) not in (3, 6):  # the engine's paths pull back three or six rows
+        raise ValueError(
+            f"components {components!r} prescribes {len(rows)} rows; max_wrench_batch takes "
+            "'moment', 'force' or 'all' (a pull's rows: fracgrasp.quality_map with "
+            "MapOptions(components='axial_moment'), or fracgrasp.max_wrench per grasp)"
+        )
     rotations, translations = placements
     grasps, R, t, D, metric6 = _inputs(
         grasps, rotations, translations, directions, rows, torque_scale
