@@ -305,14 +305,13 @@ def test_ensemble_member_model_is_the_compiled_model_of_the_moved_grasp():
     # field the solver reads (positions and the constants derived from them) and in what it does.
     shape = {"kind": "box", "size": [0.02, 0.04, 0.06]}
     c1 = Contact([0.01, 0.003, 0.004], [-1, 0, 0], [0, 0, 1], 0.3)
-    c2 = Contact([-0.01, -0.002, 0.001], [1, 0, 0], [0, 0, 1], 0.3)
-    c3 = Contact([0.002, 0.02, -0.005], [0, -1, 0], [0, 0, 1], 0.4)
-    grasp = Grasp((c1, c2, c3), max_normal_force=[8.0, 9.0, 5.0])
-    d = [0, 0.3, 1, 0, 0, 0]
-    # moves within each contact's face (so the tips still touch it), 0.1 mm
-    shifts = 1e-4 * np.random.default_rng(5).standard_normal((3, 3))
-    shifts[[0, 1], 0] = shifts[2, 1] = 0.0
-    nominal = physics.build_grasp_model(grasp, shape)
+    c2 = Contact([-0.01, 0.003, 0.004], [1, 0, 0], [0, 0, 1], 0.3)
+    grasp = Grasp((c1, c2), max_normal_force=[8.0, 8.0])
+    # the object on slides (the support reacts moments), pulled along z: 2 mu f_n wherever the pair is
+    d = [0, 0, 1, 0, 0, 0]
+    # the pair moved within its faces (the tips still touch them, the pull stays in the span)
+    shifts = np.array([[0.0, 1.3e-4, -0.8e-4]] * 2)
+    nominal = physics.build_grasp_model(grasp, shape, "force")
     member = physics.moved_tips_model(nominal, shifts)
     moved = grasp.with_limits(
         contacts=tuple(
@@ -320,18 +319,21 @@ def test_ensemble_member_model_is_the_compiled_model_of_the_moved_grasp():
             for c, s in zip(grasp.contacts, shifts, strict=True)
         )
     )
-    compiled = physics.build_grasp_model(moved, shape).model
+    compiled = physics.build_grasp_model(moved, shape, "force").model
+    # (the round-off switch, FRACGRASP_PERTURB, moves every compiled length by ~1e-9 relative, the
+    # moved grasp's by other draws: 3e-11 m here, against the 1e-4 m moves)
     for name in ("body_pos", "body_invweight0", "dof_invweight0", "pair_friction", "geom_size"):
         np.testing.assert_allclose(
             getattr(member.model, name),
             getattr(compiled, name),
-            rtol=1e-9,
-            atol=1e-15,
+            rtol=1e-7,
+            atol=1e-10,
             err_msg=name,
         )
     assert not np.allclose(member.model.body_pos, nominal.model.body_pos, rtol=0, atol=1e-6)
-    a = physics.simulate_max_wrench(moved, d, shape, model=member)
-    b = physics.simulate_max_wrench(moved, d, shape)
+    a = physics.simulate_max_wrench(moved, d, shape, "force", model=member)
+    b = physics.simulate_max_wrench(moved, d, shape, "force")
     # round-off can flip one probe's verdict, which moves the bisected load by up to its tolerance
     assert a.status == b.status == "ok"
     assert a.value == pytest.approx(b.value, rel=3 * physics.ONSET_TOL)
+    assert a.value == pytest.approx(2 * 0.3 * 8.0, rel=1e-3)
