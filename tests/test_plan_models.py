@@ -17,6 +17,7 @@ import numpy as np
 import pytest
 
 from fracgrasp.crop import models
+from fracgrasp.crop import strategies as crop_strategies
 from fracgrasp.crop import table as crops
 from fracgrasp.crop.detachment import strategy_loads
 from fracgrasp.harvest import plan as harvest
@@ -40,11 +41,10 @@ def test_the_table_has_the_abscission_rows_this_file_tests():
     assert {"apple", "cherry"} <= set(JOINT_ROWS)
 
 
-def uniform_paper_strategies(m, loads=None):
+def uniform_paper_strategies(p, task, loads=None):
     """The paper's three strategies of a uniform row, from eq. (9) of the crop models."""
-    task = m.task
     assert task.feasible  # the rows this is used on
-    loads = strategy_loads(m.params) if loads is None else loads
+    loads = strategy_loads(p) if loads is None else loads
     tasks = models.strategy_tasks(task)
     out = []
     for name in PAPER_STRATEGIES:
@@ -70,7 +70,7 @@ def test_a_uniform_rows_plan_is_the_uniform_path(monkeypatch, strategies):
     assert p.failure_model == "uniform"
     m = models.crop_models(p)
     got = harvest.plan_harvest(m, arm=False, strategies=strategies)
-    monkeypatch.setattr(strat, "paper_strategies", uniform_paper_strategies)
+    monkeypatch.setattr(crop_strategies, "paper_choices", uniform_paper_strategies)
     want = harvest.plan_harvest(m, arm=False, strategies=strategies)
     assert got.results() == want.results()
     assert got.warnings == want.warnings

@@ -14,6 +14,7 @@ import pytest
 
 import fracgrasp as fg
 from fracgrasp.crop import models
+from fracgrasp.crop import strategies as crop_strategies
 from fracgrasp.crop import table as crops
 from fracgrasp.crop.detachment import strategy_loads
 from fracgrasp.grasping.quality import max_wrench
@@ -73,7 +74,7 @@ def test_the_scene_scores_the_plans_strategies_with_their_rows(name, strategies)
     # its stem model, with the force row prescribed exactly when it pulls
     loads = strategy_loads(m.params)
     joint = m.params.failure_model == "abscission"
-    for k, t in models.scored_strategy_tasks(m.params, m.task, strategies).items():
+    for k, t in crop_strategies.scored_strategy_tasks(m.params, m.task, strategies).items():
         assert t.components == ("axial_moment" if t.wrench[2] else "moment")
         if k in ("bend", "twist", "bend+twist") and not joint:
             assert np.array_equal(t.wrench, models.strategy_tasks(m.task)[k])
@@ -213,7 +214,8 @@ def test_the_monte_carlo_rescales_the_abscission_joint():
     F = k * joint.tensile_strength * math.pi * (r * joint.radius) ** 2
     np.testing.assert_allclose(got["pull"][2], -F + W, rtol=1e-12)
     nominal = sampling.tasks(1.0, 1.0, 1.0)
-    for n in ("bend", "pull", "bend_and_pull"):  # the nominal sample is the map's task
+    assert list(nominal) == list(qm.task_names)  # bend, pull, twist_and_pull (bend_and_pull: bend)
+    for n in qm.task_names:  # the nominal sample is the map's task
         np.testing.assert_allclose(nominal[n], qm.tasks[qm.task_names.index(n)], rtol=1e-12)
     # the joint's pure bend, sigma_t pi a^3 / 4, scales as k r^3 (Δ still allows it)
     Mb = joint.tensile_strength * math.pi * joint.radius**3 / 4

@@ -4,9 +4,9 @@
 once and builds everything the plans need from it (:class:`CropModels`): the failure task,
 eq. (9) (:func:`failure_task`), the skin friction, eq. (10) (:func:`friction_estimate`), the
 fruit and stem (:func:`fruit_model`), the per-finger force limit and the fingertips' torsion
-from the gripper file (read once); the strategies' failure tasks on the row's stem model for the
-scene floor, which may not import the harvest plan (:func:`scored_strategy_tasks`,
-:func:`strategy_wrench`).  The harvest plan (:mod:`fracgrasp.harvest.plan`) and the
+from the gripper file (read once); a strategy's task (:class:`StrategyTask`) and a Monte Carlo
+sample's failure wrench of one strategy (:func:`strategy_wrench`).  Which strategies a row scores
+is :func:`fracgrasp.crop.strategies.strategy_choices`.  The harvest plan (:mod:`fracgrasp.harvest.plan`) and the
 scene plan (:mod:`fracgrasp.harvest.scene_plan`) take a :class:`CropModels` and pass it down.
 """
 
@@ -45,7 +45,6 @@ __all__ = [
     "strategy_tasks",
     "StrategyTask",
     "TASK_STRATEGY_SETS",
-    "scored_strategy_tasks",
     "strategy_wrench",
     "strategy_load",
     "excluded_strategies",
@@ -275,9 +274,9 @@ _JOINT_KEYS = {"bend": "bend", "twist": "twist", "bend+twist": "bend_and_twist"}
 """The :func:`fracgrasp.crop.detachment.strategy_loads` key of each paper strategy (abscission rows)."""
 
 TASK_STRATEGY_SETS = {"all": _PAPER_TASKS + _PULL_TASKS, "paper": _PAPER_TASKS}
-"""The strategies of each set (as :data:`fracgrasp.harvest.strategies.STRATEGY_SETS`)."""
+"""The strategies of each set, in order (:data:`fracgrasp.crop.strategies.STRATEGY_SETS`)."""
 
-_MOMENT, _AXIAL = "moment", "axial_moment"
+_MOMENT = "moment"
 
 
 @dataclass(frozen=True, eq=False)
@@ -300,62 +299,6 @@ class StrategyTask:
     wrench: np.ndarray
     components: str
     feasible: bool
-
-
-def scored_strategy_tasks(
-    p: CropParameters, task: TaskResult, strategies: str = "all"
-) -> dict[str, StrategyTask]:
-    """The strategies of ``TASK_STRATEGY_SETS[strategies]`` that have a task of their own, in order.
-
-    The same choice as the scored entries of
-    :func:`fracgrasp.harvest.strategies.strategy_candidates` (which the scene floor may not
-    import; ``tests/test_scene_strategies.py`` checks that both agree on every row of the crop
-    table), following the row's ``failure_model``:
-
-    * the paper's ``bend``, ``twist``, ``bend+twist``: on a ``uniform`` row :func:`strategy_tasks`
-      of ``task`` (eq. 9 as printed; when infeasible only the relaxed optimum, not feasible); on
-      an ``abscission`` row the joint's ``bend``, ``twist`` and ``bend_and_twist`` of
-      :func:`fracgrasp.crop.detachment.strategy_loads` whose optimum uses all of their loads (when
-      none of the three fits within Δ and Θ, the pure bend and twist, not feasible);
-    * ``pull``, ``twist_and_pull``, ``bend_and_pull``, ``bend_twist_and_pull`` (``strategies='all'``):
-      feasible with an optimum that uses all of their loads, ``'axial_moment'``; on a uniform row
-      a pull strategy whose optimum has no pull but bends and twists (the lever-weighted eq. 9)
-      is scored as its own ``'moment'`` task.
-    """
-    if strategies not in TASK_STRATEGY_SETS:
-        raise ValueError(
-            f"strategies must be one of {tuple(TASK_STRATEGY_SETS)}, got {strategies!r}"
-        )
-    joint = p.failure_model == "abscission"
-    loads = strategy_loads(p) if joint or strategies == "all" else {}
-    out: dict[str, StrategyTask] = {}
-    if not joint:
-        for name, beam in strategy_tasks(task).items():
-            out[name] = StrategyTask(np.asarray(beam, dtype=float), _MOMENT, task.feasible)
-    elif not any(loads[k].feasible for k in _JOINT_KEYS.values()):
-        for name in ("bend", "twist"):
-            w = loads[name]
-            wrench = np.zeros(6)
-            wrench[3 if name == "bend" else 5] = (
-                w.pure_bending_moment if name == "bend" else w.pure_torsion_moment
-            )
-            out[name] = StrategyTask(wrench, _MOMENT, False)
-    else:
-        for name, key in _JOINT_KEYS.items():
-            w = loads[key]
-            if w.feasible and w.mode == key:
-                out[name] = StrategyTask(np.asarray(w.wrench, dtype=float), _MOMENT, True)
-    if strategies == "paper":
-        return out
-    for name in _PULL_TASKS:
-        w = loads[name]
-        if not w.feasible:
-            continue
-        if w.mode == name:
-            out[name] = StrategyTask(np.asarray(w.wrench, dtype=float), _AXIAL, True)
-        elif w.mode == "bend_and_twist" and not joint:
-            out[name] = StrategyTask(np.asarray(w.wrench, dtype=float), _MOMENT, True)
-    return out
 
 
 def strategy_wrench(

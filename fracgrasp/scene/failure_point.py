@@ -1,7 +1,7 @@
 """The failure point of a scene, O (one fruit) or O₂ (the whole truss, Fig. 4): sites, tasks, motions.
 
 The failure tasks are the crop row's strategies, every one the harvest plan scores
-(:func:`fracgrasp.crop.models.scored_strategy_tasks`: the paper's bend, twist and eq. (9), and
+(:func:`fracgrasp.crop.strategies.scored_strategy_tasks`: the paper's bend, twist and eq. (9), and
 with ``strategies='all'`` the pulls), following the row's ``failure_model`` (the uniform beam,
 or the abscission joint at the pedicel), each solved for the section at the failure point (the
 target's pedicel, or the peduncle for a truss, a uniform beam of the row's material).  Their
@@ -27,10 +27,10 @@ from ..crop.models import (
     StrategyTask,
     TaskResult,
     failure_task,
-    scored_strategy_tasks,
     strategy_wrench,
 )
 from ..crop.parameters import CropParameters
+from ..crop.strategies import scored_strategy_tasks
 from ..grasping.planner import (
     AXIAL_COMPONENTS,
     MAX_BODY_ELEVATION,
@@ -342,7 +342,7 @@ class SceneFailure:
         Eq. (9) of the uniform beam at that section (the paper's task; on an abscission row the
         strategies' loads are the joint's, not this).
     strategies : dict
-        Beam-axis wrenches of the strategies scored (:func:`fracgrasp.crop.models.scored_strategy_tasks`).
+        Beam-axis wrenches of the strategies scored (:func:`fracgrasp.crop.strategies.scored_strategy_tasks`).
     tasks : dict
         Scene-axis wrenches the gripper must apply (:func:`scene_tasks`).
     motions : dict
@@ -350,7 +350,7 @@ class SceneFailure:
     components : dict
         Name -> the rows its map prescribes (``'moment'`` or ``'axial_moment'``).
     strategy_set : str
-        ``'all'`` or ``'paper'`` (:data:`fracgrasp.crop.models.TASK_STRATEGY_SETS`).
+        ``'all'`` or ``'paper'`` (:data:`fracgrasp.crop.strategies.STRATEGY_SETS`).
     feasible : dict
         Name -> whether its loads fail the stem within Δ and Θ (False: a relaxed task).
     """
@@ -399,9 +399,9 @@ def scene_failure(
     strength otherwise), see :func:`row_failure`.  ``strategies``: ``'all'`` (every strategy
     the harvest plan scores, with the pulls) or ``'paper'`` (bend, twist, eq. 9).  ``tasks``
     (name -> :class:`fracgrasp.crop.models.StrategyTask`), the harvest plan's scored tasks, are
-    taken as they are at a pedicel (the scene then scores exactly the plan's strategies, whatever
-    rule chose them); None, or at a peduncle (another section), they are
-    :func:`fracgrasp.crop.models.scored_strategy_tasks` of the section.
+    taken as they are at a pedicel (the scene then scores exactly the plan's strategies, which the
+    same rule chose); None, or at a peduncle (another section), they are
+    :func:`fracgrasp.crop.strategies.scored_strategy_tasks` of the section.
     """
     return row_failure(scene, m.params, m.task, strategies, tasks)
 
