@@ -19,6 +19,7 @@ from fracgrasp.crop import models
 from fracgrasp.crop import table as crops
 from fracgrasp.robots.arm import candidate_grasp_pose, candidate_grasp_poses
 from fracgrasp.robots.grippers import gripper_geometry, load_gripper
+from fracgrasp.robots.models import grasp_frame_from_contacts
 from fracgrasp.scene import collisions as co
 from fracgrasp.scene import failure_point as fp
 from fracgrasp.scene import plant as sc
@@ -98,7 +99,8 @@ def _reference(scene, qmap, gripper, motions, n_steps=4):
 
 def test_candidate_grasp_poses_are_the_one_pose_function_to_the_bit():
     """Every azimuth and roll of a site, also approaches perpendicular to ``toward`` (roll 90 deg:
-    the sign of a scalar product of round-off size decides the side, as one pose at a time)."""
+    the sign of a scalar product of round-off size decides the side, as one pose at a time), and
+    the frame of grasp_frame_from_contacts where the side is not round-off."""
     rng = np.random.default_rng(3)
     az = np.concatenate([[0.0, math.pi / 2], rng.uniform(0, math.pi, 5)])
     rolls = np.concatenate([[0.0, math.pi / 2], rng.uniform(0, math.pi, 5)])
@@ -111,6 +113,15 @@ def test_candidate_grasp_poses_are_the_one_pose_function_to_the_bit():
                     assert np.array_equal(R[j, k], pose.rotation)
                     assert np.array_equal(t[j, k], pose.translation)
                     assert np.allclose(R[j, k].T @ R[j, k], np.eye(3), atol=1e-12)
+                    # the frame grasp_frame_from_contacts builds from the placed contacts
+                    Rs, ts = site.placement(a)
+                    p1, p2 = Rs @ site.contacts[0] + ts, Rs @ site.contacts[1] + ts
+                    approach = math.cos(r) * Rs[:, 1] + math.sin(r) * Rs[:, 2]
+                    if abs(approach @ np.asarray(toward)) > 1e-9:  # its side is not round-off
+                        approach *= np.sign(approach @ np.asarray(toward))
+                        ref = grasp_frame_from_contacts(p1, p2, approach)
+                        assert np.allclose(R[j, k], ref.rotation, rtol=0, atol=1e-15)
+                        assert np.allclose(t[j, k], ref.translation, rtol=0, atol=1e-15)
 
 
 def _small_map(scene):

@@ -378,22 +378,22 @@ def candidate_grasp_pose(site, azimuth_rad: float, roll_rad: float, toward=(1.0,
     (so roll 0 is a side approach), turned by the roll about the closing axis,
     with the sign that points along ``toward`` (from the robot to the object).
     """
-    R, t = site.placement(azimuth_rad)
-    y = R[:, 1]
-    approach = math.cos(roll_rad) * y + math.sin(roll_rad) * R[:, 2]
-    if float(approach @ np.asarray(toward, dtype=float)) < 0:
-        approach = -approach
-    p1 = R @ site.contacts[0] + t
-    p2 = R @ site.contacts[1] + t
-    return grasp_frame_from_contacts(p1, p2, approach)
+    import pinocchio as pin
+
+    R, t = candidate_grasp_poses(site, [azimuth_rad], [roll_rad], toward)
+    return pin.SE3(R[0, 0], t[0, 0])
 
 
 def candidate_grasp_poses(site, azimuths_rad, rolls_rad, toward=(1.0, 0.0, 0.0)):
     """:func:`candidate_grasp_pose` of every azimuth and roll of a site at once, as arrays.
 
     Returns ``(R, t)``: rotations (n_az, n_roll, 3, 3) and origins (n_az, n_roll, 3) of the grasp
-    frames (in the object frame at O), the poses :func:`candidate_grasp_pose` gives (to round-off;
-    the approach's sign is decided by the same scalar product, so the same side is taken).
+    frames (in the object frame at O), those of
+    :func:`fracgrasp.robots.models.grasp_frame_from_contacts` (to round-off).  The scalar
+    products are written out (:func:`_dot3`), not BLAS's, so a pose is the same to the bit
+    whichever azimuths and rolls it is computed with and whatever BLAS kernel runs (the
+    approach's side is decided by the sign of one of them, which is round-off when the
+    approach is perpendicular to ``toward``).
     """
     rolls = [float(r) for r in np.atleast_1d(rolls_rad)]
     cos = np.array([math.cos(r) for r in rolls])[:, None]
@@ -405,29 +405,32 @@ def candidate_grasp_poses(site, azimuths_rad, rolls_rad, toward=(1.0, 0.0, 0.0))
     for j, az in enumerate(azs):
         R, t = site.placement(float(az))
         approach = cos * R[:, 1] + sin * R[:, 2]  # (n_roll, 3)
-        for k in range(len(rolls)):
-            if float(approach[k] @ tw) < 0:
-                approach[k] = -approach[k]
+        approach = np.where((_dot3(approach, tw) < 0)[:, None], -approach, approach)
         p1 = R @ site.contacts[0] + t
         p2 = R @ site.contacts[1] + t
         R_out[j], t_out[j] = _frames_from_contacts(p1, p2, approach)
     return R_out, t_out
 
 
+def _dot3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Scalar products over the last axis of length 3, in a fixed order (no BLAS kernel)."""
+    return a[..., 0] * b[..., 0] + a[..., 1] * b[..., 1] + a[..., 2] * b[..., 2]
+
+
 def _frames_from_contacts(p1: np.ndarray, p2: np.ndarray, approaches: np.ndarray):
     """:func:`fracgrasp.robots.models.grasp_frame_from_contacts` of one contact pair and many
     approaches (n, 3): rotations (n, 3, 3) and the common origin broadcast to (n, 3)."""
     x = p1 - p2
-    if np.linalg.norm(x) < 1e-9:
+    nx = math.sqrt(float(_dot3(x, x)))
+    if nx < 1e-9:
         raise ValueError("p1, p2: the two contact points coincide")
-    x /= np.linalg.norm(x)
-    # the scalar products one by one, as the one-pose function takes them (the same rounding)
-    z = approaches - np.array([np.dot(a, x) for a in approaches])[:, None] * x
-    nz = np.array([math.sqrt(v.dot(v)) for v in z])  # = np.linalg.norm of a 1-D array
+    x = x / nx
+    z = approaches - _dot3(approaches, x)[:, None] * x
+    nz = np.sqrt(_dot3(z, z))
     if np.any(nz < 1e-9):
         bad = approaches[int(np.argmax(nz < 1e-9))]
         raise ValueError(f"approach: {bad} is parallel to the closing line")
-    z /= nz[:, None]
+    z = z / nz[:, None]
     y = np.empty_like(z)  # cross(z, x)
     y[:, 0] = z[:, 1] * x[2] - z[:, 2] * x[1]
     y[:, 1] = z[:, 2] * x[0] - z[:, 0] * x[2]
