@@ -20,6 +20,15 @@ unit size, an extra constraint of round-off that only ``s = 0`` satisfied.
 With numba installed (and ``FRACGRASP_NUMBA`` not ``0``), each LP of a batch runs compiled,
 tableau to certificate, by :func:`fracgrasp.grasping.kernels.simplex_solve`: the same rules and
 tolerances, the same numbers to round-off.
+
+On the numpy path, per-contact normal limits (each limit row the sum of one contact's columns, the
+engine's common case) go to a **bounded-variable simplex** (:func:`_bounded_chunk`, generalised
+upper bounds): each limit row keeps one basic variable of its contact out of the tableau, so a
+pivot prices ``r - 1`` equality rows (plus the objective) instead of ``r - 1 + p``, and recomputes
+its prices from the LP's data rather than updating a tableau; it starts from the best
+generators by their objective where they make a well-conditioned basis (:func:`_crash`).  The
+same pivoting rules, the same certificate (values recomputed from the final basis, feasible, no
+improving column), the same HiGHS fallback; other limits (budgets, actuators) keep the tableau.
 """
 
 from __future__ import annotations
@@ -42,6 +51,14 @@ MAX_PIVOTS: int = 200
 CHUNK_ELEMENTS: int = 2_000_000
 """Largest temporary array (elements) a chunk of a batch may allocate (memory, not accuracy); the
 engine's support path uses the same budget (2e6 was the fastest on the 2-core machine)."""
+
+BOUNDED_CHUNK: int = 1_500_000
+"""Elements of a chunk's data in the bounded-variable simplex (:func:`_bounded_chunk`)."""
+
+CRASH = True
+REFRESH: int = 8
+"""The bounded-variable simplex recomputes a working basis inverse of more than two rows from
+the data every this many pivots (and at the end); in between it updates it (product form)."""
 
 
 def _complement(d: np.ndarray) -> np.ndarray:
@@ -226,6 +243,9 @@ def simplex_reach(Wr, A, b, d, max_pivots: int = MAX_PIVOTS, index=None) -> tupl
     out = np.full(B, np.nan)
     if kernels.enabled():
         return _compiled_reach(Wr, np.arange(B), (A, b, d), max_pivots)
+    sets = _gub_sets(A)
+    if sets is not None:
+        return _bounded_reach(Wr, (A, b, d), sets, max_pivots)
     per_lp = (r + A.shape[1]) * (m + A.shape[1] + 1) * 3
     step = max(1, CHUNK_ELEMENTS // per_lp)
     n_fb = 0
@@ -233,6 +253,27 @@ def simplex_reach(Wr, A, b, d, max_pivots: int = MAX_PIVOTS, index=None) -> tupl
         sl = slice(lo, min(B, lo + step))
         out[sl], k = _simplex_chunk(Wr[sl], A[sl], b[sl], d[sl], max_pivots)
         n_fb += k
+    return out, n_fb
+
+
+def _bounded_reach(Wr, lps, sets, max_pivots):
+    """:func:`simplex_reach` on the numpy path for per-contact normal limits
+    (:func:`_bounded_chunk`), HiGHS for every LP it does not certify."""
+    A, b, d = lps
+    B, r, m = Wr.shape
+    per_lp = r * (m + b.shape[1] + r)
+    step = max(1, BOUNDED_CHUNK // per_lp)
+    out = np.full(B, np.nan)
+    n_fb = 0
+    for lo in range(0, B, step):
+        sl = slice(lo, min(B, lo + step))
+        with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+            # a singular basis gives nan/inf values, which the certificate rejects (HiGHS then)
+            out[sl], ok = _bounded_chunk(Wr[sl], A[sl], b[sl], d[sl], sets, max_pivots)
+        bad = np.nonzero(~ok)[0] + lo
+        for k in bad:
+            out[k] = _highs_one(Wr[k], A[k], b[k], d[k])
+        n_fb += bad.size
     return out, n_fb
 
 
@@ -272,6 +313,321 @@ def _simplex_chunk(Wr, A, b, d, max_pivots):
     for k in bad:
         s[k] = _highs_one(Wr[k], A[k], b[k], d[k])
     return s, int(bad.size)
+
+
+def _gub_sets(A) -> np.ndarray | None:
+    """Row of each column when the limits ``A`` (B, p, m) are one positive entry per column, the
+    same rows in every LP (per-contact normal limits), else None."""
+    if A.shape[0] == 0 or A.shape[1] == 0:
+        return None
+    nz = A[0] != 0
+    if A.shape[1] == 0 or not np.all(nz.sum(axis=0) == 1) or np.any(A[0][nz] <= 0):
+        return None
+    if A.strides[0] != 0 and not np.array_equal(A != 0, np.broadcast_to(nz, A.shape)):
+        return None
+    return np.argmax(nz, axis=0)
+
+
+def _inverse(Bm: np.ndarray) -> np.ndarray:
+    """Inverses of a stack of small matrices (closed form up to 2 x 2; nan where singular)."""
+    R = Bm.shape[-1]
+    if R == 1:
+        with np.errstate(divide="ignore"):
+            return 1.0 / Bm
+    if R == 2:
+        a, b, c, e = Bm[:, 0, 0], Bm[:, 0, 1], Bm[:, 1, 0], Bm[:, 1, 1]
+        out = np.empty_like(Bm)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            inv_det = 1.0 / (a * e - b * c)
+            out[:, 0, 0], out[:, 0, 1] = e * inv_det, -b * inv_det
+            out[:, 1, 0], out[:, 1, 1] = -c * inv_det, a * inv_det
+        return out
+    sign, _ = np.linalg.slogdet(Bm)
+    bad = ~(np.abs(sign) > 0)  # exactly singular (LU's zero pivot): no inverse, nan
+    if bad.any():
+        Bm = np.where(bad[:, None, None], np.eye(R), Bm)
+    try:
+        out = np.linalg.inv(Bm)
+    except np.linalg.LinAlgError:  # pragma: no cover - slogdet's LU saw no zero pivot
+        out = np.full_like(Bm, np.nan)
+        for k in range(len(Bm)):
+            try:
+                out[k] = np.linalg.inv(Bm[k])
+            except np.linalg.LinAlgError:
+                pass
+    out[bad] = np.nan
+    return out
+
+
+def _bounded_data(Wr, A, d, sets, p):
+    """The data ``X`` (B, R+1, C) of :func:`_bounded_chunk`: the ``R = r - 1`` equality rows and
+    the objective over the generators (scaled to a unit entry in their limit row), one zero
+    column per limit row (its slack), the artificials' unit columns and one zero column."""
+    B, r, m = Wr.shape
+    R = r - 1
+    Q = _complement(d)
+    n_var = m + p
+    X = np.zeros((B, R + 1, n_var + R + 1))
+    E = X[:, :R, :m]
+    E[...] = np.matmul(Q.transpose(0, 2, 1), Wr)
+    E *= 1.0 / np.maximum(np.abs(E).max(axis=2, keepdims=True), 1e-300)  # row scaling only
+    X[:, R, :m] = np.matmul(d[:, None, :], Wr)[:, 0]
+    unit = A[:, sets, np.arange(m)]
+    if not np.all(unit == 1.0):
+        X[:, :, :m] /= unit[:, None, :]  # alpha' = a alpha: a unit entry in its limit row
+    X[:, np.arange(R), n_var + np.arange(R)] = 1.0
+    return X
+
+
+def _bounded_prices(X, cols, set_of, F, inv=None):
+    """Working basis inverse, basic values ``x`` and reduced costs ``rc`` (over the generators
+    and slacks) of every tableau, from the data ``X`` and the basic columns ``cols``: the keys'
+    ``Xk`` (n, R+1, p+1, the dummy's zero last) and the working variables' ``Xw`` (n, R+1, R)
+    with their sets ``sw``; ``inv``, the working basis inverse if known."""
+    Xk, Xw, sw = cols
+    n, R1, C = X.shape
+    R, p = R1 - 1, F.shape[1]
+    at = (np.arange(n) * (R1 * (p + 1)))[:, None, None] + (np.arange(R1) * (p + 1))[None, :, None]
+    Xb = Xw - Xk.reshape(-1)[at + sw[:, None, :]]  # working columns less their sets' keys
+    inv = _inverse(Xb[:, :R]) if inv is None else inv
+    x = -np.einsum("bij,bj->bi", inv, np.einsum("brp,bp->br", Xk[:, :R, :p], F))
+    pim = np.ones((n, R1))
+    pim[:, :R] = -np.einsum("bj,bji->bi", Xb[:, R], inv)
+    g = np.einsum("bir,bi->br", X, pim)  # c - pi . a of every column
+    gk = np.einsum("bip,bi->bp", Xk, pim)  # the keys' (the dummy's 0)
+    n_var = C - R - 1
+    m = n_var - p
+    rc = np.empty((n, n_var))
+    if m % p == 0 and np.array_equal(set_of[:m], np.repeat(np.arange(p), m // p)):
+        np.subtract(
+            g[:, :m].reshape(n, p, m // p), gk[:, :p, None], out=rc[:, :m].reshape(n, p, m // p)
+        )
+    else:
+        np.subtract(g[:, :m], gk[:, set_of[:m]], out=rc[:, :m])
+    np.subtract(g[:, m:n_var], gk[:, :p], out=rc[:, m:])
+    return inv, x, rc
+
+
+def _crash(X, basis, set_of, m):
+    """Start the tableaux whose ``R`` best generators (by their objective, greedily among the
+    ``3 R`` best, each kept when at least a tenth of it lies outside the span of those before)
+    are well conditioned from those generators instead of the artificials: at ``alpha = 0``
+    any nonsingular working basis with the slacks as keys is feasible, and the ``R``
+    degenerate pivots that would drive the artificials out are saved."""
+    wb, Xw, sw = basis
+    B, R1, _ = X.shape
+    R = R1 - 1
+    K = min(m, 3 * R)
+    order = np.argsort(-X[:, R, :m], axis=1, kind="stable")[:, :K]
+    cand = np.take_along_axis(X[:, :R, :m], order[:, None, :], axis=2)  # (B, R, K)
+    norm0 = np.sqrt(np.einsum("brk,brk->bk", cand, cand))
+    res = cand.copy()
+    taken = np.zeros((B, K), dtype=bool)
+    pick = np.zeros((B, R), dtype=np.int64)
+    ok = np.ones(B, dtype=bool)
+    rows = np.arange(B)
+    for k in range(R):
+        norm = np.sqrt(np.einsum("brk,brk->bk", res, res))
+        good = (norm > 0.1 * norm0) & (norm0 > 0) & ~taken
+        first = np.argmax(good, axis=1)
+        ok &= good[rows, first]
+        pick[:, k] = first
+        taken[rows, first] = True
+        q = res[rows, :, first] / np.where(ok, norm[rows, first], 1.0)[:, None]
+        res -= q[:, :, None] * np.einsum("br,brk->bk", q, res)[:, None, :]
+    cols = np.take_along_axis(order, pick, axis=1)
+    Bm = np.take_along_axis(X[:, :R, :m], cols[:, None, :], axis=2)
+    inv = _inverse(Bm)
+    cond = np.abs(inv).max(axis=(1, 2)) * np.abs(Bm).max(axis=(1, 2))
+    ok &= np.isfinite(cond) & (cond < 1e6)
+    wb[ok] = cols[ok]
+    sw[ok] = set_of[cols[ok]]
+    Xw[ok] = np.take_along_axis(X[ok], cols[ok, None, :], axis=2)
+
+
+def _entering(rc, wb, n_var):
+    """Dantzig's entering column of each tableau, its reduced cost and the zero tolerance
+    (``rc`` is overwritten with ``-inf`` on the working basic variables)."""
+    n = rc.shape[0]
+    lo = rc.min(axis=1)
+    rc.reshape(-1)[(np.arange(n)[:, None] * n_var + wb)[wb < n_var]] = -np.inf
+    j = np.argmax(rc, axis=1)
+    hi = rc[np.arange(n), j]
+    return j, hi, PIVOT_TOL * np.maximum(np.maximum(hi, -lo), 1.0)
+
+
+def _update_inverse(inv, y, i, where):
+    """The working basis inverses after the pivots just chosen (``R > 2``; product form):
+    ``where = (w, same, other, q, sw, jset)`` as :func:`_bounded_chunk` sorts them."""
+    w, same, other, q, sw, jset = where
+    if same.size:  # key of the entering one's set: its working columns less the entering one
+        u = (sw[same] == jset[same, None]).astype(float)
+        uB = np.einsum("br,brc->bc", u, inv[same])
+        inv[same] += (
+            y[same, :, None]
+            * uB[:, None, :]
+            / (1.0 - np.einsum("br,br->b", u, y[same]))[:, None, None]
+        )
+    if other.size:  # a working one became its set's key: its set's others less its column
+        u = (sw[other] == jset[other, None]).astype(float)
+        u[np.arange(other.size), q] = 0.0
+        inv[other, q] += np.einsum("br,brc->bc", u, inv[other])
+        y[other, q] += np.einsum("br,br->b", u, y[other])
+    rows = np.concatenate([w, other])
+    at = np.concatenate([i[w], q]) if other.size else i[w]
+    if rows.size:  # the entering column in place of position ``at``
+        yr = y[rows]
+        piv = yr[np.arange(rows.size), at]
+        prow = inv[rows, at] / piv[:, None]
+        yr[np.arange(rows.size), at] -= 1.0
+        inv[rows] -= yr[:, :, None] * prow[:, None, :]
+
+
+def _bounded_chunk(Wr, A, b, d, sets, max_pivots):
+    """:func:`_simplex_chunk` for per-contact normal limits, each limit row an upper bound on the
+    sum of its contact's columns (generalised upper bounds, Dantzig & Van Slyke 1967).
+
+    Each limit row keeps one basic variable of its contact, its *key* (the slack at the start),
+    out of the tableau: ``alpha_key = b_i - (the contact's other basic columns)``, so the working
+    basis holds only the ``r - 1`` equality rows.  Every pivot is one pivot of the full simplex
+    (the same entering rule, the same ratio test over the basic variables and the keys, the same
+    tie-breaks), and recomputes its basis inverse, prices and values from the LP's data, so no
+    round-off accumulates from pivot to pivot.  Returns ``(s, certified)``."""
+    B, r, m = Wr.shape
+    p, R = b.shape[1], r - 1
+    X = _bounded_data(Wr, A, d, sets, p)
+    n_var = m + p
+    set_of = np.concatenate([sets, np.arange(p), np.full(R + 1, p)])  # set p: no limit row
+    keys = np.empty((B, p + 1), dtype=np.int64)
+    keys[:, :p] = m + np.arange(p)
+    keys[:, p] = X.shape[2] - 1
+    wb = np.broadcast_to(n_var + np.arange(R), (B, R)).copy()
+    Xk = np.zeros((B, R + 1, p + 1))  # the slacks' and the dummy's columns: zero
+    Xw = np.zeros((B, R + 1, R))
+    Xw[:, np.arange(R), np.arange(R)] = 1.0  # the artificials' unit columns
+    sw = np.full((B, R), p)
+    if CRASH:
+        _crash(X, (wb, Xw, sw), set_of, m)
+    F = np.array(b, dtype=float)
+    s = np.full(B, np.nan)
+    certified = np.zeros(B, dtype=bool)
+    scale = np.maximum(np.abs(F).max(axis=1), 1.0)
+    open_ = np.arange(B)
+    alive = np.ones(B, dtype=bool)
+    set_ids = np.arange(p)
+    inv = np.empty((B, R, R))
+    set_ids_c = np.arange(R + 1) * X.shape[2]  # row offsets of a column in one tableau
+    pending = np.zeros(B, dtype=bool)  # stopped optimal, not yet certified
+    for it in range(max_pivots):
+        bland = it >= max_pivots // 2
+        n = len(open_)
+        rows = np.arange(n)
+        fresh = R <= 2 or it % REFRESH == 0
+        inv, x, rc = _bounded_prices(X, (Xk, Xw, sw), set_of, F, None if fresh else inv)
+        basic_w = wb < n_var
+        j, hi, tol = _entering(rc, wb, n_var)
+        optimal = hi <= tol
+        if bland:  # the first improving column
+            j = np.argmax(rc > tol[:, None], axis=1)
+        set_j = set_of[j]
+        xj = X.reshape(-1)[(rows * X[0].size)[:, None] + (set_ids_c + j[:, None])]  # entering
+        ae = xj[:, :R] - Xk[rows, :R, set_j]
+        y = np.einsum("bij,bj->bi", inv, ae)
+        in_set = (sw[:, :, None] == set_ids).astype(float)  # (n, R, p)
+        rate = (set_j[:, None] == set_ids) - np.einsum("br,brp->bp", y, in_set)
+        x_key = F - np.einsum("br,brp->bp", x, in_set)
+        col = np.concatenate([y, rate], axis=1)
+        val = np.concatenate([x, x_key], axis=1)
+        art = np.concatenate([~basic_w, np.zeros((n, p), dtype=bool)], axis=1)
+        big = np.abs(col) > PIVOT_TOL * np.maximum(np.abs(col).max(axis=1, keepdims=True), 1e-300)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            ratio = np.where(art & big, 0.0, np.where(~art & big & (col > 0), val / col, np.inf))
+        ratio = np.maximum(ratio, 0.0)
+        best = ratio.min(axis=1, keepdims=True)
+        tie = ratio <= best + 1e-12 * np.maximum(np.abs(best), 1.0)
+        basic = np.concatenate([wb, keys[:, :p]], axis=1)
+        key = np.where(tie, basic if bland else -np.abs(col), np.inf)
+        key = np.where(tie & art, -np.inf, key)
+        i = np.argmin(key, axis=1)
+        status = np.where(optimal, 1, np.where(np.isinf(best[:, 0]), 2, 0))
+        done = (status != 0) & alive
+        if np.any(done):
+            unb = done & (status == 2)
+            s[open_[unb]], certified[open_[unb]] = math.inf, True
+            pending |= done & (status == 1)  # certified together, when they are dropped
+            alive &= ~done
+            last = not alive.any()
+            if last or 8 * np.count_nonzero(~alive) >= alive.size:
+                _bounded_finish(
+                    (s, certified),
+                    (X, (Xk, Xw, sw), wb, keys, F),
+                    pending,
+                    (open_, scale, set_of),
+                )
+                pending[:] = False
+            if last:
+                break
+            if 8 * np.count_nonzero(~alive) >= alive.size:  # drop them in bulk: fewer copies
+                pending = pending[alive]
+                X, keys, wb, F, open_ = X[alive], keys[alive], wb[alive], F[alive], open_[alive]
+                Xk, Xw, sw, inv, y = Xk[alive], Xw[alive], sw[alive], inv[alive], y[alive]
+                j, i, status, set_j, xj = j[alive], i[alive], status[alive], set_j[alive], xj[alive]
+                alive = alive[alive]
+        go = alive & (status == 0)
+        # leaving: a working basic variable (position i < R), or the key of set i - R
+        w = np.nonzero(go & (i < R))[0]
+        wb[w, i[w]], sw[w, i[w]], Xw[w, :, i[w]] = j[w], set_j[w], xj[w]
+        jset = i - R
+        k_leave = go & (i >= R)
+        same = np.nonzero(k_leave & (set_j == jset))[0]  # the entering one: its set's new key
+        keys[same, jset[same]], Xk[same, :, jset[same]] = j[same], xj[same]
+        other = np.nonzero(k_leave & (set_j != jset))[0]  # a working one of that set: its key
+        q = np.argmax(sw[other] == jset[other, None], axis=1)
+        if R > 2:
+            _update_inverse(inv, y, i, (w, same, other, q, sw, jset))
+        if other.size:
+            keys[other, jset[other]] = wb[other, q]
+            Xk[other, :, jset[other]] = Xw[other, :, q]
+            wb[other, q], sw[other, q], Xw[other, :, q] = j[other], set_j[other], xj[other]
+    else:  # the budget spent: the open ones go to HiGHS, the stopped ones are certified
+        _bounded_finish(
+            (s, certified), (X, (Xk, Xw, sw), wb, keys, F), pending, (open_, scale, set_of)
+        )
+    return s, certified
+
+
+def _bounded_finish(out, state, opt, where):
+    """Values and certificates of the tableaux ``opt`` that stopped optimal: the basic values and
+    reduced costs recomputed from the data with a fresh basis inverse, ``s`` from those values,
+    certified when they are feasible and (``R > 2``, whose inverse is updated between refreshes)
+    no reduced cost is positive."""
+    s, certified = out
+    X, cols, wb, keys, F = state
+    open_, scale, set_of = where
+    opt = np.nonzero(opt)[0]
+    if not opt.size:
+        return
+    R, p = wb.shape[1], F.shape[1]
+    n_var = X.shape[2] - R - 1
+    cols = tuple(a[opt] for a in cols)
+    X, wb, keys, F = X[opt], wb[opt], keys[opt], F[opt]
+    _, x, rc = _bounded_prices(X, cols, set_of, F)
+    _, hi, tol = _entering(rc, wb, n_var)
+    in_set = cols[2][:, :, None] == np.arange(p)
+    x_key = F - np.einsum("br,brp->bp", x, in_set.astype(float))
+    lps = open_[opt]
+    c = X[:, R]
+    cb = np.take_along_axis(c, wb, axis=1)
+    ck = np.take_along_axis(c, keys[:, :p], axis=1)
+    s[lps] = np.einsum("br,br->b", cb, x) + np.einsum("bp,bp->b", ck, x_key)
+    tol_x = 1e-9 * scale[lps][:, None]
+    art = wb >= n_var
+    certified[lps] = (
+        (hi <= tol)
+        & np.all(np.isfinite(x), axis=1)
+        & np.all(np.where(art, np.abs(x) <= tol_x, x >= -tol_x), axis=1)
+        & np.all(x_key >= -tol_x, axis=1)
+    )
 
 
 def _compiled_reach(Wr, index, lps, max_pivots):
