@@ -1,11 +1,19 @@
-"""tools/structure.py: each measure on small synthetic packages (so it can fail), then on fracgrasp."""
+"""tools/structure.py: each measure on small synthetic packages (so it can fail), then on fracgrasp.
+
+The tool runs in this process (:func:`_run` calls its ``main``, as its ``__main__`` block does),
+one test runs it as a command; the whole of fracgrasp is measured in the slow tier, since
+``make lint-structure`` (``make test``'s lint step) checks the real tree with the same tool.
+"""
 
 from __future__ import annotations
 
+import contextlib
 import importlib.util
+import io
 import subprocess
 import sys
 import textwrap
+from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
@@ -43,7 +51,25 @@ def _package(tmp_path: Path, files: dict[str, str], name: str = "pkg") -> Path:
 FLOORS = ("--floors", "low,high")
 
 
-def _run(package: Path, *args: str) -> subprocess.CompletedProcess:
+@dataclass(frozen=True)
+class Run:
+    """What a run of the tool gave: its exit status and what it printed."""
+
+    returncode: int
+    stdout: str
+    stderr: str
+
+
+def _run(package: Path, *args: str) -> Run:
+    """``python tools/structure.py package *args``, in this process (the tool imports nothing)."""
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        code = S.main([str(package), *args])
+    return Run(code, out.getvalue(), err.getvalue())
+
+
+def _command(package: Path, *args: str) -> subprocess.CompletedProcess:
+    """The tool as ``make lint-structure`` runs it: a command whose exit status is the verdict."""
     return subprocess.run(
         [sys.executable, str(TOOL), str(package), *args], capture_output=True, text=True
     )
@@ -73,6 +99,13 @@ def test_a_clean_package_passes_with_status_0(tmp_path):
     res = _run(pkg, *FLOORS)
     assert res.returncode == 0, res.stdout
     assert "structure: ok" in res.stdout
+
+
+def test_the_command_exits_with_the_verdict_and_prints_what_main_prints(tmp_path):
+    up = _package(tmp_path, {"low/a.py": "from ..high.b import g\n", "high/b.py": "g = 1\n"})
+    res = _command(up, *FLOORS)  # one process: each run costs an interpreter's start
+    assert res.returncode == 1 and "structure: FAIL" in res.stdout
+    assert res.stdout == _run(up, *FLOORS).stdout
 
 
 def test_a_module_outside_a_subpackage_fails(tmp_path):
@@ -237,6 +270,7 @@ def test_every_subpackage_of_fracgrasp_is_a_floor_and_says_what_it_may_import():
         assert "import" in doc, name  # the two lines: what it holds, what it may import
 
 
+@pytest.mark.slow  # make lint-structure checks the real tree in make test's lint step
 def test_fracgrasp_meets_the_structure_rules():
     res = _run(paths.ROOT / "fracgrasp")
     assert res.returncode == 0, res.stdout
