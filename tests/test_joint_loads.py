@@ -22,13 +22,17 @@ from fracgrasp.crop.detachment import (
     load_tasks,
     strategy_loads,
 )
+from fracgrasp.crop.parameters import abscission_values
 from fracgrasp.crop.table import read_crop_table
 from fracgrasp.mechanics.abscission import AbscissionJoint
 from fracgrasp.mechanics.axial import STRATEGIES, failure_load
 
 ROWS = {rec.name: rec for rec in read_crop_table()}
-JOINT_ROWS = sorted(n for n, r in ROWS.items() if r.validate().failure_model == "abscission")
-UNIFORM_ROWS = sorted(n for n, r in ROWS.items() if r.validate().failure_model == "uniform")
+# each row's model from its own columns (a row's whole validation fits its rig log, ~0.6 s, at
+# import); every test below validates its row and fails on the other model
+MODELS = {n: abscission_values(r.values, r.origin)["failure_model"] for n, r in ROWS.items()}
+JOINT_ROWS = sorted(n for n, m in MODELS.items() if m == "abscission")
+UNIFORM_ROWS = sorted(n for n, m in MODELS.items() if m == "uniform")
 COMBINED = ("twist_and_pull", "bend_and_pull", "bend_and_twist", "bend_twist_and_pull")
 
 
@@ -206,6 +210,7 @@ def test_a_joint_between_the_two_criteria_is_in_neither():
 @pytest.mark.parametrize("name", UNIFORM_ROWS)
 def test_a_uniform_row_is_the_beams_failure_load_bit_for_bit(name):
     p = ROWS[name].validate()
+    assert p.failure_model == MODELS[name] == "uniform"
     loads = strategy_loads(p)
     for strategy in STRATEGIES:
         beam = failure_load(

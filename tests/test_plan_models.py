@@ -20,13 +20,17 @@ from fracgrasp.crop import models
 from fracgrasp.crop import strategies as crop_strategies
 from fracgrasp.crop import table as crops
 from fracgrasp.crop.detachment import strategy_loads
+from fracgrasp.crop.parameters import abscission_values
 from fracgrasp.harvest import plan as harvest
 from fracgrasp.harvest import strategies as strat
 from fracgrasp.harvest.strategies import PAPER_LOADS, PAPER_STRATEGIES, StrategyScore
 
 TINY = {"map_positions": 4, "map_orientations": 4, "n_sides": 8}
 ROWS = {rec.name: rec for rec in crops.read_crop_table()}
-JOINT_ROWS = sorted(n for n, r in ROWS.items() if r.validate().failure_model == "abscission")
+# the rows' model from their columns (a whole validation fits a rig log's row, ~0.6 s, at import)
+JOINT_ROWS = sorted(
+    n for n, r in ROWS.items() if abscission_values(r.values)["failure_model"] == "abscission"
+)
 
 
 def row(name: str, **overrides):
@@ -39,6 +43,7 @@ def load_key(name: str) -> str:
 
 def test_the_table_has_the_abscission_rows_this_file_tests():
     assert {"apple", "cherry"} <= set(JOINT_ROWS)
+    assert all(ROWS[n].validate().failure_model == "abscission" for n in JOINT_ROWS)
 
 
 def uniform_paper_strategies(p, task, loads=None):
