@@ -78,9 +78,25 @@ def _finite(*values) -> bool:
     return all(v is None or math.isfinite(v) for v in values)
 
 
+# Each property below runs its first DEFAULT_EXAMPLES examples in the default tier and all its
+# examples (300 or 400) in the slow tier: the same property, the same assertions.
+DEFAULT_EXAMPLES = 60
+
+
+@given(extreme)
+@settings(max_examples=DEFAULT_EXAMPLES)
+def test_sections_refuse_any_float_whose_properties_leave_float_range(x):
+    sections_refuse_any_float_whose_properties_leave_float_range(x)
+
+
+@pytest.mark.slow
 @given(extreme)
 @settings(max_examples=300)
-def test_sections_refuse_any_float_whose_properties_leave_float_range(x):
+def test_sections_refuse_any_float_whose_properties_leave_float_range_300_examples(x):
+    sections_refuse_any_float_whose_properties_leave_float_range(x)
+
+
+def sections_refuse_any_float_whose_properties_leave_float_range(x):
     for make, args in (
         (CircularSection, (x,)),
         (SquareSection, (x,)),
@@ -95,8 +111,19 @@ def test_sections_refuse_any_float_whose_properties_leave_float_range(x):
 
 
 @given(extreme, extreme)
-@settings(max_examples=300)
+@settings(max_examples=DEFAULT_EXAMPLES)
 def test_materials_refuse_any_float_that_is_not_a_usable_modulus_or_strength(e, s):
+    materials_refuse_any_float_that_is_not_a_usable_modulus_or_strength(e, s)
+
+
+@pytest.mark.slow
+@given(extreme, extreme)
+@settings(max_examples=300)
+def test_materials_refuse_any_float_that_is_not_a_usable_modulus_or_strength_300_examples(e, s):
+    materials_refuse_any_float_that_is_not_a_usable_modulus_or_strength(e, s)
+
+
+def materials_refuse_any_float_that_is_not_a_usable_modulus_or_strength(e, s):
     for args in ((e, 1e6, None, 0.3), (2e11, s, None, 0.3), (e, s, None, None), (e, s, e, 0.3)):
         m = _build(
             lambda a, b, c, d: Material("x", "ductile", a, b, shear_modulus=c, poisson_ratio=d),
@@ -107,22 +134,47 @@ def test_materials_refuse_any_float_that_is_not_a_usable_modulus_or_strength(e, 
 
 
 @given(extreme, extreme, extreme)
-@settings(max_examples=300)
+@settings(max_examples=DEFAULT_EXAMPLES)
 def test_friction_accepts_only_finite_positive_definite_matrices(mxx, mxy, myy):
+    friction_accepts_only_finite_positive_definite_matrices(mxx, mxy, myy)
+
+
+@pytest.mark.slow
+@given(extreme, extreme, extreme)
+@settings(max_examples=300)
+def test_friction_accepts_only_finite_positive_definite_matrices_300_examples(mxx, mxy, myy):
+    friction_accepts_only_finite_positive_definite_matrices(mxx, mxy, myy)
+
+
+def friction_accepts_only_finite_positive_definite_matrices(mxx, mxy, myy):
     f = _build(AnisotropicFriction, mxx, mxy, myy)
     if f is not None:
         lo, hi = f.principal_coefficients
         assert math.isfinite(lo) and math.isfinite(hi) and (lo > 0 or hi == 0)
 
 
-@given(
+FAILURE_WRENCH_INPUTS = (
     st.one_of(st.floats(1e-6, 1e3), st.floats(min_value=5e-324, max_value=1.7e308)),
     extreme,
     st.sampled_from(["length", "max_bend_angle", "max_twist", "max_deflection"]),
     st.sampled_from(["steel", "wood", "tomato"]),
 )
-@settings(max_examples=400)
+
+
+@given(*FAILURE_WRENCH_INPUTS)
+@settings(max_examples=DEFAULT_EXAMPLES)
 def test_failure_wrench_returns_finite_numbers_or_a_value_error(scale, x, field, name):
+    failure_wrench_returns_finite_numbers_or_a_value_error(scale, x, field, name)
+
+
+@pytest.mark.slow
+@given(*FAILURE_WRENCH_INPUTS)
+@settings(max_examples=400)
+def test_failure_wrench_returns_finite_numbers_or_a_value_error_400_examples(scale, x, field, name):
+    failure_wrench_returns_finite_numbers_or_a_value_error(scale, x, field, name)
+
+
+def failure_wrench_returns_finite_numbers_or_a_value_error(scale, x, field, name):
     """A Table 1 material with E, R and strengths times ``scale``; one argument set to ``x``."""
     base = fg.load_materials()[name]
     material = _build(
