@@ -41,7 +41,17 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["ROW", "available", "enabled", "planar_reach", "simplex_solve", "thin_normals", "warm"]
+__all__ = [
+    "LANE",
+    "ROW",
+    "available",
+    "enabled",
+    "planar_facets",
+    "planar_reach",
+    "simplex_solve",
+    "thin_normals",
+    "warm",
+]
 
 numba: Any = None
 """The numba module once :func:`enabled` or :func:`warm` has loaded it; None before, or without it."""
@@ -106,6 +116,7 @@ def warm() -> float:
     thin_normals(P.reshape(2, 4, 3), 1e-9)
     edges = np.array([[[0, 1], [1, 2], [2, 3], [3, 0]]] * 2, dtype=np.int64)
     planar_reach(P, edges, np.array([4, 4]), d[None], 1e-9)
+    planar_facets(P, edges, np.array([4, 4]), 1e-9)
     return time.perf_counter() - t0
 
 
@@ -357,12 +368,21 @@ def simplex_solve(W, A, b, idx, d, max_pivots, tol_pivot):  # pragma: no cover -
 # The loops below keep their per-edge and per-direction values in rows of one scratch vector ``S``
 # of width ROW, ``S[row * ROW + q]``: every access of a loop over ``q`` then sits at a constant
 # distance from every other, so LLVM vectorises the loop without runtime alias checks (separate
-# arrays, or rows of a 2-D array of run-time width, left the loops scalar).  No fast-math flag is
-# set: every operation is IEEE in the written order, so each decision (an edge kept, a facet, a
-# flat set) is the one the written arithmetic makes, the same in every run.
+# arrays, or rows of a 2-D array of run-time width, left the loops scalar).  Every loop that LLVM
+# vectorises runs over a multiple of LANE entries, the rows zero-padded beyond their length: the
+# vector body then does all the work, and the scalar remainder loop (up to LANE - 1 entries, as
+# slow per entry as a whole vector) never runs; a padded edge is the zero vector (no facet with
+# any edge), a padded facet the zero polar point, a padded direction zero (its maximum is never
+# read).  No fast-math flag is set: every operation is IEEE in the written order, so each
+# decision (an edge kept, a facet, a flat set) is the one the written arithmetic makes, the same
+# in every run.
 ROW = 256
 """Width of a scratch row: the most pyramid edges per contact (``2 n_s``, so ``n_s <= 128``) that
 :func:`planar_reach` takes; the engine sends larger pyramids down the numpy path."""
+
+LANE = 8
+"""Loop counts of the vectorised loops are padded to a multiple of this (the doubles of an
+AVX-512 register; a multiple of AVX2's 4)."""
 
 # rows of the polygon stage, per contact (the first nine are what it keeps, compacted)
 _V0, _V1, _V2, _S0, _S1, _S2, _N0, _N1, _N2, _OFF, _HI, _LO, _OK, _IDX = range(14)
@@ -374,8 +394,15 @@ _N_ROWS = 25
 
 
 @_jit
+def _padded(n):  # pragma: no cover - compiled
+    """``n`` rounded up to a multiple of :data:`LANE`."""
+    return (n + LANE - 1) // LANE * LANE
+
+
+@_jit
 def _thin_one(X, tol):  # pragma: no cover - compiled
-    """``(n0, n1, n2, planar)`` of one point set ``X`` (V, 3): see :func:`thin_normals`."""
+    """``(n0, n1, n2, planar, length)`` of one point set ``X`` (V, 3): see :func:`thin_normals`;
+    ``length`` is ``|x_a x x_b|`` of the normal's two points (0 when the set is on a line)."""
     V = X.shape[0]
     scale, a, best = 0.0, 0, -1.0
     for k in range(V):
@@ -393,8 +420,10 @@ def _thin_one(X, tol):  # pragma: no cover - compiled
         if size > big:
             big, n0, n1, n2 = size, c0, c1, c2
     length = np.sqrt(big)
+    cross = length
     if length <= 1e-300 or length <= 1e-12 * best:
         # all on a line through the origin: planar; any normal to it will do
+        cross = 0.0
         x0, x1, x2 = X[a, 0], X[a, 1], X[a, 2]
         if abs(x0) <= abs(x1) and abs(x0) <= abs(x2):
             n0, n1, n2 = 0.0, -x2, x1
@@ -409,7 +438,7 @@ def _thin_one(X, tol):  # pragma: no cover - compiled
     resid = 0.0
     for k in range(V):
         resid = max(resid, abs(n0 * X[k, 0] + n1 * X[k, 1] + n2 * X[k, 2]))
-    return n0, n1, n2, resid <= tol * max(scale, 1e-300)
+    return n0, n1, n2, resid <= tol * max(scale, 1e-300), cross
 
 
 @_jit
@@ -432,9 +461,34 @@ def thin_normals(X, tol):  # pragma: no cover - compiled
     normals = np.zeros((G, 3))
     planar = np.zeros(G, dtype=np.bool_)
     for g in range(G):
-        n0, n1, n2, planar[g] = _thin_one(X[g], tol)
+        n0, n1, n2, planar[g], _ = _thin_one(X[g], tol)
         normals[g, 0], normals[g, 1], normals[g, 2] = n0, n1, n2
     return normals, planar
+
+
+@_jit
+def _surely_solid(Pg, plane, cross, tol):  # pragma: no cover - compiled
+    """True when the union of the contacts' points ``Pg`` (n_c, V, 3) is 3-D by more than
+    :func:`_thin_one`'s tolerance for *every* normal, so that its flat-sum check, whatever normal
+    it picks, finds the set not planar (False: undecided, run the check).
+
+    Contact 0's normal ``plane`` is ``(x_a x x_b) / cross``; with any point ``y`` of the others,
+    ``|det(x_a, x_b, y)| = cross |plane . y|``, and for every unit ``n`` whose plane holds all
+    points within ``r``, expanding the determinant along the ``n`` components bounds it by
+    ``3 r M^2`` (``M`` the longest point).  So ``cross |plane . y| > 6 tol scale M^2`` (twice the
+    bound: round-off in ``plane`` is ~1e-16) leaves every residual above ``tol scale``."""
+    if cross <= 0.0:
+        return False
+    n_c, V = Pg.shape[0], Pg.shape[1]
+    scale, big, off = 0.0, 0.0, 0.0
+    for m in range(n_c):
+        for k in range(V):
+            x0, x1, x2 = Pg[m, k, 0], Pg[m, k, 1], Pg[m, k, 2]
+            scale = max(scale, max(abs(x0), max(abs(x1), abs(x2))))
+            big = max(big, x0 * x0 + x1 * x1 + x2 * x2)
+            if m > 0:
+                off = max(off, abs(plane[0] * x0 + plane[1] * x1 + plane[2] * x2))
+    return cross * off > 6.0 * tol * scale * big
 
 
 @_jit
@@ -459,60 +513,66 @@ def _polygon(X, edges, n_edges, plane, S, out):  # pragma: no cover - compiled
     ``X`` (V, 3) are the points (the origin first), ``edges[:n_edges]`` the source pyramid's.
     An edge is kept when every point lies on one side of it within the plane (1e-9 of the
     largest distance); its in-plane normal ``nu = v x plane`` is turned to point out.  Writes
-    the kept edges' vectors, start points and normals into rows 0-8 of ``out`` (9, E), compacted,
-    and returns how many."""
+    the kept edges' vectors, start points and normals into rows 0-8 of ``out`` (9, E'),
+    compacted and zero-padded to a multiple of :data:`LANE`, and returns how many it kept."""
     V = X.shape[0]
+    Ep = _padded(n_edges)
     pl0, pl1, pl2 = plane[0], plane[1], plane[2]
-    for e in range(n_edges):
-        a, b = edges[e, 0], edges[e, 1]
+    for e in range(Ep):  # the padding: the zero edge (never kept, below)
+        a, b = (edges[e, 0], edges[e, 1]) if e < n_edges else (0, 0)
         x0, x1, x2 = X[a, 0], X[a, 1], X[a, 2]
         v0, v1, v2 = X[b, 0] - x0, X[b, 1] - x1, X[b, 2] - x2
         n0 = v1 * pl2 - v2 * pl1
         n1 = v2 * pl0 - v0 * pl2
         n2 = v0 * pl1 - v1 * pl0
-        S[_V0 * ROW + e], S[_V1 * ROW + e], S[_V2 * ROW + e] = v0, v1, v2
-        S[_S0 * ROW + e], S[_S1 * ROW + e], S[_S2 * ROW + e] = x0, x1, x2
         S[_N0 * ROW + e], S[_N1 * ROW + e], S[_N2 * ROW + e] = n0, n1, n2
         S[_OFF * ROW + e] = x0 * n0 + x1 * n1 + x2 * n2
         S[_HI * ROW + e], S[_LO * ROW + e] = -np.inf, np.inf
     for k in range(V):  # the side test, vectorised over the edges
         x0, x1, x2 = X[k, 0], X[k, 1], X[k, 2]
-        for e in range(n_edges):
+        for e in range(Ep):
             n_x = S[_N0 * ROW + e] * x0 + S[_N1 * ROW + e] * x1 + S[_N2 * ROW + e] * x2
             side = n_x - S[_OFF * ROW + e]
             hi, lo = S[_HI * ROW + e], S[_LO * ROW + e]
             S[_HI * ROW + e] = side if side > hi else hi
             S[_LO * ROW + e] = side if side < lo else lo
-    for e in range(n_edges):
+    for e in range(Ep):
         hi, lo = S[_HI * ROW + e], S[_LO * ROW + e]
         tol = 1e-9 * (hi if hi > -lo else -lo)
         inner = hi <= tol  # every point behind nu: nu points out
-        valid = inner | (lo >= -tol)
-        sgn = 1.0 if inner else -1.0
-        S[_N0 * ROW + e] = sgn * S[_N0 * ROW + e]
-        S[_N1 * ROW + e] = sgn * S[_N1 * ROW + e]
-        S[_N2 * ROW + e] = sgn * S[_N2 * ROW + e]
-        S[_OK * ROW + e] = 1.0 if valid else 0.0
+        valid = (inner | (lo >= -tol)) & (e < n_edges)
+        S[_OK * ROW + e] = (1.0 if inner else -1.0) if valid else 0.0
     kept = 0
     for e in range(n_edges):  # indices first: a compacting copy of nine rows stalled on stores
         S[_IDX * ROW + kept] = e
-        kept += 1 if S[_OK * ROW + e] > 0.0 else 0
-    for r in range(9):
-        for t in range(kept):
-            out[r, t] = S[r * ROW + int(S[_IDX * ROW + t])]
+        kept += 1 if S[_OK * ROW + e] != 0.0 else 0
+    for t in range(kept):  # the kept edges, from the points again (no gather of nine rows)
+        e = int(S[_IDX * ROW + t])
+        a, b = edges[e, 0], edges[e, 1]
+        sgn = S[_OK * ROW + e]
+        x0, x1, x2 = X[a, 0], X[a, 1], X[a, 2]
+        out[0, t], out[1, t], out[2, t] = X[b, 0] - x0, X[b, 1] - x1, X[b, 2] - x2
+        out[3, t], out[4, t], out[5, t] = x0, x1, x2
+        out[6, t] = sgn * S[_N0 * ROW + e]
+        out[7, t] = sgn * S[_N1 * ROW + e]
+        out[8, t] = sgn * S[_N2 * ROW + e]
+    for t in range(kept, _padded(kept)):
+        for r in range(9):
+            out[r, t] = 0.0
     return kept
 
 
 @_jit
-def _edge_pairs(S, K, Pi, p):  # pragma: no cover - compiled
+def _edge_pairs(S, Kp, Pi, p):  # pragma: no cover - compiled
     """Facet normals of edge ``p`` of contact i (column ``p`` of ``Pi`` (9, E), as :func:`_polygon`
-    writes it) with each of the ``K`` kept edges of contact j (rows 0-8 of ``S``), vectorised over
-    them: ``a = e_i x e_j`` turned to point out of both edges (a facet when it does), and its
-    height ``a . (s_i + s_j)`` over the two edges' start points."""
+    writes it) with each of contact j's kept edges (rows 0-8 of ``S``, ``Kp`` of them with the
+    zero padding), vectorised over them: ``a = e_i x e_j`` turned to point out of both edges (a
+    facet when it does; never with a zero edge), and its height ``a . (s_i + s_j)`` over the two
+    edges' start points."""
     vi0, vi1, vi2 = Pi[0, p], Pi[1, p], Pi[2, p]
     si0, si1, si2 = Pi[3, p], Pi[4, p], Pi[5, p]
     ni0, ni1, ni2 = Pi[6, p], Pi[7, p], Pi[8, p]
-    for q in range(K):
+    for q in range(Kp):
         a0 = vi1 * S[_V2 * ROW + q] - vi2 * S[_V1 * ROW + q]
         a1 = vi2 * S[_V0 * ROW + q] - vi0 * S[_V2 * ROW + q]
         a2 = vi0 * S[_V1 * ROW + q] - vi1 * S[_V0 * ROW + q]
@@ -532,50 +592,61 @@ def _edge_pairs(S, K, Pi, p):  # pragma: no cover - compiled
 
 
 @_jit
-def _others_height(Pg, i, j, S, K):  # pragma: no cover - compiled
-    """Add to the ``K`` heights of :func:`_edge_pairs` the other contacts' ``max_k a . p_k``
+def _others_height(Pg, i, j, S, Kp):  # pragma: no cover - compiled
+    """Add to the ``Kp`` heights of :func:`_edge_pairs` the other contacts' ``max_k a . p_k``
     (summed over the contacts in order, then added, as :func:`_max_dot` does), vectorised."""
     n_c, V = Pg.shape[0], Pg.shape[1]
-    for q in range(K):
+    for q in range(Kp):
         S[_ACC * ROW + q] = 0.0
     for m in range(n_c):
         if m == i or m == j:
             continue
-        for q in range(K):
+        for q in range(Kp):
             S[_TOP * ROW + q] = -np.inf
         for k in range(V):
             x0, x1, x2 = Pg[m, k, 0], Pg[m, k, 1], Pg[m, k, 2]
-            for q in range(K):
+            for q in range(Kp):
                 v = S[_A0 * ROW + q] * x0 + S[_A1 * ROW + q] * x1 + S[_A2 * ROW + q] * x2
                 top = S[_TOP * ROW + q]
                 S[_TOP * ROW + q] = v if v > top else top
-        for q in range(K):
+        for q in range(Kp):
             S[_ACC * ROW + q] = S[_ACC * ROW + q] + S[_TOP * ROW + q]
-    for q in range(K):
+    for q in range(Kp):
         S[_H * ROW + q] = S[_H * ROW + q] + S[_ACC * ROW + q]
 
 
 @_jit
-def _keep_facets(S, K, polar, J):  # pragma: no cover - compiled
-    """Append the facets among the ``K`` pairs to ``polar`` (3, cap) from column ``J``, each
-    scaled by ``1 / h`` (the polar point); return the new count."""
-    for q in range(K):
-        h = S[_H * ROW + q]
-        h = h if h > 1e-300 else 1e-300
-        S[_A0 * ROW + q] = S[_A0 * ROW + q] / h
-        S[_A1 * ROW + q] = S[_A1 * ROW + q] / h
-        S[_A2 * ROW + q] = S[_A2 * ROW + q] / h
-    for q in range(K):  # unconditional stores, conditional count: no branch to mispredict
-        polar[0, J], polar[1, J], polar[2, J] = S[_A0 * ROW + q], S[_A1 * ROW + q], S[_A2 * ROW + q]
+def _keep_facets(S, Kp, F, J):  # pragma: no cover - compiled
+    """Append the facets among the ``Kp`` pairs to ``F`` (4, cap) from column ``J``: the normal
+    ``a`` and its height ``h`` (divided later, facets only: :func:`_to_polar`); the new count."""
+    for q in range(Kp):  # unconditional stores, conditional count: no branch to mispredict
+        F[0, J], F[1, J], F[2, J] = S[_A0 * ROW + q], S[_A1 * ROW + q], S[_A2 * ROW + q]
+        F[3, J] = S[_H * ROW + q]
         J += 1 if S[_PAIR_OK * ROW + q] > 0.0 else 0
     return J
 
 
 @_jit
+def _to_polar(F, J, polar):  # pragma: no cover - compiled
+    """``polar[:, k] = a_k / max(h_k, 1e-300)`` for the ``J`` facets of ``F`` (4, cap), then zero
+    columns up to a multiple of :data:`LANE` (the zero polar point); the padded count."""
+    Jp = _padded(J)
+    for k in range(J):
+        h = F[3, k]
+        h = h if h > 1e-300 else 1e-300
+        polar[0, k] = F[0, k] / h
+        polar[1, k] = F[1, k] / h
+        polar[2, k] = F[2, k] / h
+    for k in range(J, Jp):
+        polar[0, k], polar[1, k], polar[2, k] = 0.0, 0.0, 0.0
+    return Jp
+
+
+@_jit
 def _max_over_facets(polar, J, S, n):  # pragma: no cover - compiled
     """``best[u] = max(best[u], max_k polar[:, k] . d_u)`` for the ``n`` directions in rows
-    ``_D0.._D2`` of ``S``: four facets at a time (``J`` a multiple of 4), vectorised over the
-    directions, ``a . d`` as ``(a0 d0 + a1 d1) + a2 d2``."""
+    ``_D0.._D2`` of ``S`` (``n`` a multiple of :data:`LANE`): four facets at a time (``J`` a
+    multiple of 4), vectorised over the directions, ``a . d`` as ``(a0 d0 + a1 d1) + a2 d2``."""
     for k in range(0, J, 4):
         a00, a01, a02 = polar[0, k], polar[1, k], polar[2, k]
         a10, a11, a12 = polar[0, k + 1], polar[1, k + 1], polar[2, k + 1]
@@ -596,9 +667,54 @@ def _max_over_facets(polar, J, S, n):  # pragma: no cover - compiled
 
 
 @_jit
+def _set_facets(Pg, edges, n_edges, plane, S, bufs):  # pragma: no cover - compiled
+    """The facets of one set whose contacts are planar (normals ``plane`` (n_c, 3)): their polar
+    points in ``bufs[2]`` (3, cap), zero-padded to a multiple of :data:`LANE`; returns
+    ``(J, Jp)``, the facet count and the padded one.  ``bufs = (poly, F, polar, kept)``
+    scratch."""
+    poly, F, polar, kept = bufs
+    n_c = Pg.shape[0]
+    for m in range(n_c):
+        kept[m] = _polygon(Pg[m], edges[m], n_edges[m], plane[m], S, poly[m])
+    J = 0
+    for i in range(n_c):
+        for j in range(i + 1, n_c):
+            Kp = _padded(kept[j])
+            for r in range(9):
+                for q in range(Kp):
+                    S[r * ROW + q] = poly[j, r, q]
+            for p in range(kept[i]):
+                _edge_pairs(S, Kp, poly[i], p)
+                if n_c > 2:
+                    _others_height(Pg, i, j, S, Kp)
+                J = _keep_facets(S, Kp, F, J)
+        for sign in (1.0, -1.0):  # the polygon's own plane, both sides
+            a0, a1, a2 = sign * plane[i, 0], sign * plane[i, 1], sign * plane[i, 2]
+            F[0, J], F[1, J], F[2, J] = a0, a1, a2
+            F[3, J] = _max_dot(Pg, F[:3, J], i, i)
+            J += 1
+    return J, _to_polar(F, J, polar)
+
+
+@_jit
+def _scratch(n_c, E):  # pragma: no cover - compiled
+    """Scratch of :func:`_set_facets` for ``n_c`` contacts of ``E`` pyramid edges at most."""
+    Ep = _padded(E)
+    cap = n_c * (n_c - 1) // 2 * E * Ep + 2 * n_c + LANE
+    poly = np.zeros((n_c, 9, Ep))
+    return poly, np.empty((4, cap)), np.empty((3, cap)), np.empty(n_c, dtype=np.int64)
+
+
+@_jit
 def planar_reach(P, edges, n_edges, D, tol):  # pragma: no cover - compiled
     """``s(d)`` of sums of planar polygons ``conv{0, P[g, m, 1:]}`` for every direction, fused:
     planes, flat-sum check, polygons, facets and the maximum over them, one set at a time.
+
+    Only facets of the sum are evaluated per direction: an edge pair's normal is kept when it
+    points out of both edges (then the pair's parallelogram is a facet), and each polygon's plane
+    on both sides; these are exactly the sum's facets (Qhull's, on the two-contact map of
+    benchmarks/bench_limit.py; tested), and no pair that is not a facet costs a direction
+    anything.
 
     Parameters
     ----------
@@ -632,56 +748,70 @@ def planar_reach(P, edges, n_edges, D, tol):  # pragma: no cover - compiled
     s_out = np.full((G, n_d), np.nan)
     planar = np.zeros(G, dtype=np.bool_)
     S = np.zeros(_N_ROWS * ROW)
-    poly = np.empty((n_c, 9, E))
-    kept = np.empty(n_c, dtype=np.int64)
+    bufs = _scratch(n_c, E)
+    polar = bufs[2]
     plane = np.empty((n_c, 3))
-    cap = n_c * (n_c - 1) // 2 * E * E + 2 * n_c + 3
-    polar = np.empty((3, cap))
-    a = np.empty(3)
     for g in range(G):
         Pg = P[g]
         all_planar = True
+        cross0 = 0.0
         for m in range(n_c):
-            n0, n1, n2, flat_m = _thin_one(Pg[m], tol)
+            n0, n1, n2, flat_m, cross = _thin_one(Pg[m], tol)
             plane[m, 0], plane[m, 1], plane[m, 2] = n0, n1, n2
             all_planar = all_planar and flat_m
+            cross0 = cross if m == 0 else cross0
         if not all_planar:
             continue
         planar[g] = True
-        if _thin_one(Pg.reshape((n_c * V, 3)), tol)[3]:
-            continue  # a flat sum: NaN, the caller decides
-        for m in range(n_c):
-            kept[m] = _polygon(Pg[m], edges[m], n_edges[m], plane[m], S, poly[m])
-        J = 0
-        for i in range(n_c):
-            for j in range(i + 1, n_c):
-                K = kept[j]
-                for r in range(9):
-                    for q in range(K):
-                        S[r * ROW + q] = poly[j, r, q]
-                for p in range(kept[i]):
-                    _edge_pairs(S, K, poly[i], p)
-                    if n_c > 2:
-                        _others_height(Pg, i, j, S, K)
-                    J = _keep_facets(S, K, polar, J)
-            for sign in (1.0, -1.0):  # the polygon's own plane, both sides
-                for c in range(3):
-                    a[c] = sign * plane[i, c]
-                h = max(_max_dot(Pg, a, i, i), 1e-300)
-                polar[0, J], polar[1, J], polar[2, J] = a[0] / h, a[1] / h, a[2] / h
-                J += 1
-        while J % 4:  # a zero polar point: a . d = 0 never raises the maximum (which starts at 0)
-            polar[0, J], polar[1, J], polar[2, J] = 0.0, 0.0, 0.0
-            J += 1
+        if not _surely_solid(Pg, plane[0], cross0, tol):
+            if _thin_one(Pg.reshape((n_c * V, 3)), tol)[3]:
+                continue  # a flat sum: NaN, the caller decides
+        Jp = _set_facets(Pg, edges, n_edges, plane, S, bufs)[1]
         for u0 in range(0, n_d, ROW):
             n = min(ROW, n_d - u0)
             for u in range(n):
                 S[_D0 * ROW + u] = D[g, u0 + u, 0]
                 S[_D1 * ROW + u] = D[g, u0 + u, 1]
                 S[_D2 * ROW + u] = D[g, u0 + u, 2]
+            for u in range(n, _padded(n)):
+                S[_D0 * ROW + u], S[_D1 * ROW + u], S[_D2 * ROW + u] = 0.0, 0.0, 0.0
+            for u in range(_padded(n)):
                 S[_BEST * ROW + u] = 0.0
-            _max_over_facets(polar, J, S, n)
+            _max_over_facets(polar, Jp, S, _padded(n))
             for u in range(n):
                 best = S[_BEST * ROW + u]
                 s_out[g, u0 + u] = 1.0 / best if best > 0 else np.inf
     return s_out, planar
+
+
+@_jit
+def planar_facets(P, edges, n_edges, tol):  # pragma: no cover - compiled
+    """What :func:`planar_reach` evaluates per set, for counting and tests: per set, the edges
+    each polygon keeps ``(G, n_c)`` and the facets of the sum ``(G,)`` (edge pairs and planes;
+    -1 for a set that is not planar or flat), and the polar points ``a / h(a)`` of every facet
+    ``(G, 3, cap)`` (zero beyond the count)."""
+    G, n_c, V, _ = P.shape
+    E = edges.shape[1]
+    if E > ROW:
+        raise ValueError("planar_facets: more pyramid edges per contact than ROW")
+    S = np.zeros(_N_ROWS * ROW)
+    bufs = _scratch(n_c, E)
+    cap = bufs[2].shape[1]
+    kept = np.zeros((G, n_c), dtype=np.int64)
+    count = np.full(G, -1, dtype=np.int64)
+    points = np.zeros((G, 3, cap))
+    plane = np.empty((n_c, 3))
+    for g in range(G):
+        Pg = P[g]
+        all_planar = True
+        for m in range(n_c):
+            n0, n1, n2, flat_m, _ = _thin_one(Pg[m], tol)
+            plane[m, 0], plane[m, 1], plane[m, 2] = n0, n1, n2
+            all_planar = all_planar and flat_m
+        if not all_planar or _thin_one(Pg.reshape((n_c * V, 3)), tol)[3]:
+            continue
+        J = _set_facets(Pg, edges, n_edges, plane, S, bufs)[0]
+        count[g] = J
+        kept[g] = bufs[3]
+        points[g, :, :J] = bufs[2][:, :J]
+    return kept, count, points
