@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -339,42 +340,68 @@ def test_loader_rejects_bad_header_vectors(wood_trace, tmp_path, key, value):
     assert str(path) in str(err.value) and key in str(err.value)
 
 
-def test_shipped_logs_are_simulated_and_agree_with_a_fresh_run():
+SHIPPED_LOGS = {
+    "steel": "fig10a_steel_simulated.csv",
+    "wood": "fig10b_wood_simulated.csv",
+    "tomato": "fig10c_tomato_simulated.csv",
+}
+
+
+def test_the_shipped_logs_are_the_three_materials():
     folder = paths.DATA / "experiment_logs"
-    files = sorted(folder.glob("fig10*_simulated.csv"))
-    assert [f.name for f in files] == [
-        "fig10a_steel_simulated.csv",
-        "fig10b_wood_simulated.csv",
-        "fig10c_tomato_simulated.csv",
-    ]
-    for f in files:
-        log = L.load_failure_log(f)
-        assert log.simulated
-        name = log.metadata["material"]
-        fresh = X.analyse_failure_log(
-            _roundtrip(X.paper_experiment(name, **X.SHIPPED_LOG_SETTINGS))
-        )
-        assert X.analyse_failure_log(log).stress == pytest.approx(fresh.stress, rel=1e-4)
+    assert [f.name for f in sorted(folder.glob("fig10*_simulated.csv"))] == sorted(
+        SHIPPED_LOGS.values()
+    )
 
 
-@settings(max_examples=8, deadline=None)
-@given(angle=st.floats(-math.pi, math.pi))
-def test_trace_is_invariant_to_turning_the_setup_about_the_motion_axis(angle):
+# a fresh run of each material (~0.4 s of CPU each): wood's in the default tier, the others slow
+@pytest.mark.parametrize(
+    "name",
+    [
+        pytest.param("steel", marks=pytest.mark.slow),
+        "wood",
+        pytest.param("tomato", marks=pytest.mark.slow),
+    ],
+)
+def test_shipped_logs_are_simulated_and_agree_with_a_fresh_run(name):
+    log = L.load_failure_log(paths.DATA / "experiment_logs" / SHIPPED_LOGS[name])
+    assert log.simulated and log.metadata["material"] == name
+    fresh = X.analyse_failure_log(_roundtrip(X.paper_experiment(name, **X.SHIPPED_LOG_SETTINGS)))
+    assert X.analyse_failure_log(log).stress == pytest.approx(fresh.stress, rel=1e-4)
+
+
+@functools.cache
+def _turning_setup():
+    """The unturned grasp, the wood specimen, the setup, and the unturned run's moment trace."""
+    base = fracgrasp.antipodal_grasp(
+        0.0035, 0.25, center=(0, 0, 0.03), axis=(1.0, 0, 0), tangent=(0, 0, 1.0)
+    )
+    wood = S.WoodBending(8.9e9, 40e6, 0.007, 0.03, seed=3)
+    setup = X.ExperimentSetup(0.001, max_angle=0.02, section=fracgrasp.SquareSection(0.007))
+    a = X.run_failure_experiment(wood, base, (0, 1.0, 0), setup)
+    return base, wood, setup, _roundtrip(a).moment_about_axis()
+
+
+def trace_is_invariant_to_turning_the_setup_about_the_motion_axis(angle):
     # Rotating the whole grasp about the bending axis changes the contact
     # frames and world forces, not the moment the trace reports.
     import pinocchio as pin
 
-    base = fracgrasp.antipodal_grasp(
-        0.0035, 0.25, center=(0, 0, 0.03), axis=(1.0, 0, 0), tangent=(0, 0, 1.0)
-    )
+    base, wood, setup, unturned = _turning_setup()
     R = pin.AngleAxis(angle, np.array([0.0, 1.0, 0.0])).toRotationMatrix()
-    wood = S.WoodBending(8.9e9, 40e6, 0.007, 0.03, seed=3)
-    setup = X.ExperimentSetup(0.001, max_angle=0.02, section=fracgrasp.SquareSection(0.007))
-    a = X.run_failure_experiment(wood, base, (0, 1.0, 0), setup)
     b = X.run_failure_experiment(wood, base.moved(R, np.zeros(3)), (0, 1.0, 0), setup)
-    np.testing.assert_allclose(
-        _roundtrip(b).moment_about_axis(), _roundtrip(a).moment_about_axis(), rtol=1e-6, atol=1e-9
-    )
+    np.testing.assert_allclose(_roundtrip(b).moment_about_axis(), unturned, rtol=1e-6, atol=1e-9)
+
+
+def test_trace_is_invariant_to_turning_the_setup_about_the_motion_axis():
+    trace_is_invariant_to_turning_the_setup_about_the_motion_axis(2.0)  # the slow tier: 8 angles
+
+
+@pytest.mark.slow
+@settings(max_examples=8, deadline=None)
+@given(angle=st.floats(-math.pi, math.pi))
+def test_trace_is_invariant_to_turning_the_setup_about_any_angle(angle):
+    trace_is_invariant_to_turning_the_setup_about_the_motion_axis(angle)
 
 
 # --- names moved in issue 12 -----------------------------------------------------------------
