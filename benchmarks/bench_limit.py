@@ -5,28 +5,38 @@ canonical grasps x 20 azimuths = 10,000 candidates x 3 moment directions = 30,00
 wrenches, 15-sided pyramids, 10 N per finger.  Its azimuths are rotations about O, so the engine
 sees 500 distinct projected sets with 60 directions each.
 
-* **flops per wrench** -- :func:`fracgrasp.grasping.engine.support_flops` counts the operations of
-  the support-function path: per set, the two polygons' edges, the facet normals of edge
-  pairs scaled by ``1 / h``, the polygons' planes; per direction, ``a_j . d`` and the running
-  maximum over the facets.  Per wrench: ``set_flops * sets / wrenches + direction_flops``.
-  The count assumes ``V_i V_j / 2`` facets per set; the map's sets have fewer (counted here from
-  Qhull's facets of each sum), so the benchmark also gives the limit of the flops executed.
-* **flop rate** -- one core's, measured in this run: the best of ``--repeat`` numpy matmuls of
-  two ``--matmul``-square float64 matrices (``2 n^3`` flops).
-* **the limit** -- flops per wrench at that rate; every time below is also given as a multiple
-  of it.  Every time here, the matmul's too, is CPU time (``time.process_time``: all threads,
-  none of the time another process has the core, which on the shared 2-core machine made the
-  wall-clock flop rate swing from 18 to 48 GFlop/s between runs).  Times are the best of
-  ``--repeat`` (``support_reach``: of ``4 --repeat``):
+**Flops per wrench**, three counts (per set, spread over the wrenches, plus per direction):
 
-  - ``support_reach`` -- :func:`fracgrasp.grasping.engine.support_reach` on the points and
-    directions the engine passes it (recorded from one engine call), on the compiled path
-    (numba, :mod:`fracgrasp.grasping.kernels`) and on the numpy path (``FRACGRASP_NUMBA=0``);
-  - ``max_wrench_batch`` -- the whole engine call on the 500 grasps (force programs, placed
-    directions, set keys, the flat-set check), both paths.
+* ``model`` -- :func:`fracgrasp.grasping.engine.support_flops`, which the engine's ``'auto'``
+  uses: every pyramid edge tested against every point, ``V_i V_j`` edge pairs, ``V_i V_j / 2``
+  facets (132 per set here), 6 flops per facet and direction.
+* ``executed`` -- what :func:`fracgrasp.grasping.kernels.planar_reach` runs, counted per set
+  from :func:`fracgrasp.grasping.kernels.planar_facets` (the same code): its edge loops padded
+  to :data:`~fracgrasp.grasping.kernels.LANE`, ``K_i x pad(K_j)`` pairs of the edges each
+  polygon keeps, the facets padded to LANE against the directions padded to LANE.
+* ``necessary`` -- the same algorithm on the non-redundant objects only: every pyramid edge
+  tested once (the polygon is not known before), ``K_i K_j`` pairs of kept edges, and per
+  direction 6 flops for each facet of the sum that Qhull finds (no padding).  The kernel's
+  facets are checked to be Qhull's, set by set (an edge pair is evaluated per direction only
+  when it is a facet; tests/test_planar_facets.py).
 
-Answers of the two paths are compared (largest relative difference), and the engine's against
-HiGHS on ``--lp-subset`` candidates.  Exit status 1 if they differ beyond 1e-9::
+**The flop rate** is one core's, measured in each round of this run: the best of three numpy
+matmuls of two ``--matmul``-square float64 matrices (``2 n^3`` flops).  The limit of a count is
+that many flops at that rate; every time is also given as a multiple of each limit.  Times are
+CPU time (``time.process_time``), best of ``--repeat`` calls; the matmul and both paths are timed
+in each of ``--rounds`` rounds, one after the other, so each round's multiples use the rate
+measured next to them (the shared 2-core machine's rate swings from 18 to 48 GFlop/s between
+runs); the summary gives the min and median over the rounds.
+
+* ``support_reach`` -- :func:`fracgrasp.grasping.engine.support_reach` on the points and
+  directions the engine passes it (recorded from one engine call), on the compiled path
+  (numba, :mod:`fracgrasp.grasping.kernels`) and on the numpy path (``FRACGRASP_NUMBA=0``);
+* ``max_wrench_batch`` -- the whole engine call on the 500 grasps (force programs, placed
+  directions, set keys, the flat-set check), both paths, once.
+
+Answers of the two paths are compared (largest relative difference; the same infinite and NaN
+entries), and the engine's against HiGHS on ``--lp-subset`` candidates.  Exit status 1 if they
+differ beyond 1e-9, or if the kernel's facets are not Qhull's::
 
     OMP_NUM_THREADS=1 .venv/bin/python benchmarks/bench_limit.py
 """
@@ -34,8 +44,8 @@ HiGHS on ``--lp-subset`` candidates.  Exit status 1 if they differ beyond 1e-9::
 from __future__ import annotations
 
 import argparse
-import math
 import os
+import statistics
 import sys
 import time
 from pathlib import Path
@@ -45,13 +55,17 @@ from scipy.spatial import ConvexHull
 
 import fracgrasp as fg
 from fracgrasp.grasping import engine, kernels
+from fracgrasp.grasping.edge_structure import SPAN_TOL
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_engine import TASKS, candidates  # noqa: E402
 
+GOAL = 5.0
+"""Issue 21 §5: the two-contact map within this multiple of its limit (the necessary count)."""
+
 
 def flop_rate(n: int, repeat: int) -> float:
-    """Flops per second of a float64 ``n x n`` matmul, best of ``repeat``."""
+    """Flops per second of a float64 ``n x n`` matmul, best of ``repeat`` (CPU time)."""
     rng = np.random.default_rng(0)
     a, b = rng.random((n, n)), rng.random((n, n))
     a @ b  # warm the BLAS
@@ -97,99 +111,173 @@ def recorded_support_inputs(grasps, R, t):
     return points, directions, data
 
 
-def facets_per_set(points) -> float:
-    """Mean number of facets of the sets' Minkowski sums ``sum_i conv{0, X_i}`` (Qhull, coplanar
-    triangles merged by their rounded planes): the facets the support functions keep."""
+def qhull_facets(points) -> np.ndarray:
+    """Facets per set of the Minkowski sums ``sum_i conv{0, X_i}`` (Qhull's triangles merged by
+    their planes, ``a / h`` equal to 1e-9)."""
     counts = []
     for g in range(points[0].shape[0]):
         total = np.zeros((1, 3))
         for p in points:
             total = (total[:, None, :] + np.vstack([np.zeros(3), p[g]])[None]).reshape(-1, 3)
         eq = ConvexHull(total).equations
-        eq = eq / np.abs(eq[:, 3:]).clip(1e-300)
-        counts.append(len(np.unique(np.round(eq, 6), axis=0)))
-    return float(np.mean(counts))
+        polar = eq[:, :3] / -eq[:, 3:]
+        order = np.lexsort(polar.T)
+        polar = polar[order]
+        step = np.any(~np.isclose(polar[1:], polar[:-1], rtol=1e-9, atol=1e-12), axis=1)
+        counts.append(1 + int(np.count_nonzero(step)))
+    return np.array(counts)
+
+
+def kernel_inputs(points, data):
+    """The arrays :func:`fracgrasp.grasping.engine.support_reach` builds for the kernel."""
+    G, n_c, V = points[0].shape[0], len(points), 1 + max(p.shape[1] for p in points)
+    P = np.zeros((G, n_c, V, 3))
+    for m, p in enumerate(points):
+        P[:, m, 1 : 1 + p.shape[1]] = p
+    E = max(len(e) for e in data.edges)
+    edges = np.zeros((n_c, E, 2), dtype=np.int64)
+    for m, e in enumerate(data.edges):
+        edges[m, : len(e)] = e
+    return P, edges, np.array([len(e) for e in data.edges], dtype=np.int64)
+
+
+def _pad(n):
+    return -(-n // kernels.LANE) * kernels.LANE
+
+
+def flop_counts(points, data, n_dirs: int, n_wrench: int):
+    """``(model, executed, necessary)`` flops per wrench (module docstring), the kernel's and
+    Qhull's facets per set."""
+    set_flops, dir_flops = engine.support_flops([p.shape[1] for p in points])
+    n_sets = points[0].shape[0]
+    model = (set_flops * n_sets + dir_flops * n_wrench) / n_wrench
+    P, edges, n_edges = kernel_inputs(points, data)
+    kernels.enabled() or sys.exit("bench_limit needs numba for the kernel's counts")
+    kept, facets, _ = kernels.planar_facets(P, edges, n_edges, SPAN_TOL)
+    V = P.shape[2]
+    n_c = len(points)
+    others = V * (n_c - 2)  # the other contacts' points, per pair (0 for two contacts)
+    planes = sum(2 * 5 * (n_c - 1) * V for _ in range(n_c))
+    executed = necessary = 0.0
+    for g in range(n_sets):
+        for exe, pad in ((True, _pad), (False, lambda n: n)):
+            edge_fl = sum(pad(int(e)) * (12 + 6 * V) for e in n_edges)
+            pairs = sum(
+                int(kept[g, i]) * pad(int(kept[g, j]))
+                for i in range(n_c)
+                for j in range(i + 1, n_c)
+            )
+            flops = edge_fl + pairs * (28 + 5 * others) + planes
+            if exe:
+                executed += flops + 6 * _pad(int(facets[g])) * _pad(n_dirs)
+            else:
+                necessary += flops
+    qhull = qhull_facets(points)
+    necessary += 6 * float(np.sum(qhull)) * n_dirs
+    return model, executed / n_wrench, necessary / n_wrench, facets, qhull
 
 
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--repeat", type=int, default=5, help="repetitions of each timing (best kept)")
+    ap.add_argument("--rounds", type=int, default=5, help="rounds of matmul + both paths")
+    ap.add_argument("--repeat", type=int, default=10, help="calls per timing (best kept)")
     ap.add_argument("--matmul", type=int, default=1500, help="matrix size of the flop-rate matmul")
     ap.add_argument("--lp-subset", type=int, default=100, help="HiGHS on the first N candidates")
     args = ap.parse_args(argv)
     print(f"load average before: {os.getloadavg()[0]:.2f} (1 min) on {os.cpu_count()} cores")
     print(f"OMP_NUM_THREADS={os.environ.get('OMP_NUM_THREADS', 'unset')}")
-    rate = flop_rate(args.matmul, args.repeat)
-    print(
-        f"flop rate: {rate / 1e9:.1f} GFlop/s ({args.matmul}^2 float64 matmul, best of {args.repeat})"
-    )
-
     grasps, R, t = candidates(2)
     points, dirs, data = recorded_support_inputs(grasps, R, t)
     n_sets, n_dirs = dirs.shape[:2]
     n_wrench = len(grasps) * R.shape[1] * len(TASKS)
-    set_flops, dir_flops = engine.support_flops([p.shape[1] for p in points])
-    per_wrench = (set_flops * n_sets + dir_flops * n_wrench) / n_wrench
-    limit_us = per_wrench / rate * 1e6
+    model, executed, necessary, facets, qhull = flop_counts(points, data, n_dirs, n_wrench)
+    same_facets = bool(np.array_equal(facets, qhull))
     print(
-        f"map: {n_wrench} maximal wrenches, {n_sets} distinct sets x {n_dirs} directions; "
-        f"{set_flops} flops per set + {dir_flops} per direction = {per_wrench:.0f} flops per "
-        f"wrench; limit {limit_us * 1e3:.1f} ns per wrench"
+        f"map: {n_wrench} maximal wrenches, {n_sets} distinct sets x {n_dirs} directions; facets "
+        f"per set: kernel {facets.mean():.2f}, Qhull {qhull.mean():.2f} (the same on every set: "
+        f"{same_facets}), support_flops' model 132"
     )
-    n_fac = facets_per_set(points)
-    counted_facets = dir_flops // 6  # support_flops: 6 flops per facet and direction
-    executed = per_wrench - dir_flops + 6 * 4 * math.ceil(n_fac / 4)  # facets padded to fours
-    limit_exec_us = executed / rate * 1e6
-    print(
-        f"facets per set: {n_fac:.1f} on average (Qhull), {counted_facets} counted; the flops "
-        f"executed are about {executed:.0f} per wrench, limit {limit_exec_us * 1e3:.1f} ns"
-    )
+    counts = {"model": model, "executed": executed, "necessary": necessary}
+    print("flops per wrench: " + ", ".join(f"{k} {v:.0f}" for k, v in counts.items()))
     paths = [True, False] if kernels.available() else [False]
-    rows, answers = [], {}
-    for compiled in paths:
-        name = "numba" if compiled else "numpy"
-        t_s, s = _on_path(
-            compiled, lambda: engine.support_reach(points, dirs, data), 4 * args.repeat
-        )
-        t_b, res = _on_path(
-            compiled,
-            lambda: engine.max_wrench_batch(grasps, (R, t), TASKS, "moment"),
-            max(2, args.repeat // 2),
-        )
-        answers[name] = (s, res.values)
-        for what, sec in (("support_reach", t_s), ("max_wrench_batch", t_b)):
-            us = sec / n_wrench * 1e6
-            rows.append((name, what, sec, us, us / limit_us, us / limit_exec_us, res.method))
+    names = ["numba" if c else "numpy" for c in paths]
+    per_round: dict[str, list] = {n: [] for n in names}
+    rates, answers = [], {}
+    print(f"{'round':>5} {'GFlop/s':>8} " + " ".join(f"{n + ' us/wrench':>17}" for n in names))
+    for r in range(args.rounds):
+        rate = flop_rate(args.matmul, 3)
+        rates.append(rate)
+        row = []
+        for compiled, name in zip(paths, names, strict=True):
+            rep = args.repeat if compiled else max(2, args.repeat // 4)
+            sec, s = _on_path(compiled, lambda: engine.support_reach(points, dirs, data), rep)
+            answers.setdefault(name, s)
+            per_round[name].append((sec / n_wrench, rate))
+            row.append(f"{sec / n_wrench * 1e6:17.4f}")
+        print(f"{r:>5} {rate / 1e9:8.1f} " + " ".join(row))
     print(
-        f"{'path':<6} {'timed':<17} {'CPU s':>8} {'us/wrench':>10} {'x limit':>8} "
-        f"{'x executed':>10}  method"
+        f"flop rate over the rounds: min {min(rates) / 1e9:.1f}, median "
+        f"{statistics.median(rates) / 1e9:.1f} GFlop/s ({args.matmul}^2 float64 matmul, best of 3)"
     )
-    for name, what, sec, us, mult, mult_exec, method in rows:
-        print(f"{name:<6} {what:<17} {sec:8.4f} {us:10.3f} {mult:8.1f} {mult_exec:10.1f}  {method}")
+    print(
+        f"{'path':<6} {'us/wrench min':>13} {'median':>8}  "
+        + "  ".join(f"{'x ' + k + ' min':>16} {'median':>6}" for k in counts)
+    )
+    verdict = {}
+    for name in names:
+        us = [sec * 1e6 for sec, _ in per_round[name]]
+        line = f"{name:<6} {min(us):13.4f} {statistics.median(us):8.4f}  "
+        for k, flops in counts.items():
+            mult = [sec * rate / flops for sec, rate in per_round[name]]
+            line += f"{min(mult):16.2f} {statistics.median(mult):6.2f}  "
+            if k == "necessary":
+                verdict[name] = statistics.median(mult)
+        print(line)
+    for name, mult in verdict.items():
+        ok = "holds" if mult <= GOAL else "does not hold"
+        print(f"goal {GOAL:g}x the necessary count, {name} path: median {mult:.2f}x, {ok}")
+    t_b = {
+        name: _on_path(c, lambda: engine.max_wrench_batch(grasps, (R, t), TASKS, "moment"), 2)
+        for c, name in zip(paths, names, strict=True)
+    }
+    for name, (sec, res) in t_b.items():
+        print(
+            f"{name} max_wrench_batch (whole engine call): {sec:.4f} s CPU, "
+            f"{sec / n_wrench * 1e6:.3f} us per wrench, method {res.method}"
+        )
     worst = 0.0
     if len(answers) == 2:
-        for k in range(2):
-            a, b = answers["numba"][k], answers["numpy"][k]
+        pairs = [(answers["numba"], answers["numpy"])]
+        pairs.append((t_b["numba"][1].values, t_b["numpy"][1].values))
+        for a, b in pairs:
+            if not (
+                np.array_equal(np.isinf(a), np.isinf(b))
+                and np.array_equal(np.isnan(a), np.isnan(b))
+            ):
+                worst = np.inf
             fin = np.isfinite(b)
-            worst = max(
-                worst, float(np.max(np.abs(a[fin] - b[fin]) / np.maximum(np.abs(b[fin]), 1e-300)))
-            )
-        print(f"numba against numpy: largest relative difference {worst:.1e}")
-    values = answers["numba" if len(answers) == 2 else "numpy"][1]
+            rel = np.abs(a[fin] - b[fin]) / np.maximum(np.abs(b[fin]), 1e-300)
+            worst = max(worst, float(np.max(rel, initial=0.0)))
+        print(
+            f"numba against numpy (support_reach and the whole call): largest relative difference {worst:.1e}"
+        )
+    values = t_b[names[0]][1].values
     ref, got = [], []
     for k in range(args.lp_subset):
         g, j = divmod(k, R.shape[1])
         gk = grasps[g].moved(R[g, j], t[g, j])
         ref.append([fg.max_wrench(gk, d, "moment").value for d in TASKS])
         got.append(values[g, j])
-    ref, got = np.array(ref), np.array(got)
-    rel = float(np.max(np.abs(got - ref) / np.maximum(np.abs(ref), 1e-12)))
+    ref_a, got_a = np.array(ref), np.array(got)
+    rel = float(np.max(np.abs(got_a - ref_a) / np.maximum(np.abs(ref_a), 1e-12)))
     print(
         f"engine against HiGHS on {args.lp_subset} candidates x 3: largest relative difference {rel:.1e}"
     )
     print(f"load average after: {os.getloadavg()[0]:.2f} (1 min)")
-    if max(worst, rel) > 1e-9:
-        print("ANSWERS DIFFER beyond 1e-9")
+    if max(worst, rel) > 1e-9 or not same_facets:
+        print(
+            "ANSWERS DIFFER beyond 1e-9" if max(worst, rel) > 1e-9 else "FACETS DIFFER from Qhull's"
+        )
         raise SystemExit(1)
 
 

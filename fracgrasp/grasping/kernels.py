@@ -16,9 +16,14 @@ once more, one LP or one projected set at a time, as plain loops that numba comp
   flat-sum check (:func:`thin_normals`' rule, which stands for the numpy path's 3 x 3
   eigendecomposition), the polygon edges, the facet normals of edge pairs scaled by ``1 / h(a)``
   (the polar points) and ``s(d) = 1 / max_j a_j . d / h(a_j)`` per direction, without the
-  ``(G, n_d, J)`` temporaries of the numpy path.  Its loops are laid out for LLVM's vectoriser
-  (scratch rows at constant distances, branch-free compaction, four facets per pass over the
-  directions) and compiled without fast-math, so every decision is the written arithmetic's.
+  ``(G, n_d, J)`` temporaries of the numpy path.  Only the facets of the sum reach the loop over
+  the directions (an edge pair when its normal points out of both edges, the planes): exactly
+  Qhull's facets on the two-contact map of benchmarks/bench_limit.py (61.1 a set, against the
+  132 that :func:`fracgrasp.grasping.engine.support_flops` assumes).  Its loops are laid out for
+  LLVM's vectoriser (scratch rows at constant distances, every vectorised loop padded to
+  :data:`LANE` entries so that no scalar remainder runs, branch-free compaction, four facets per
+  pass over the directions) and compiled without fast-math, so every decision is the written
+  arithmetic's.
 
 numba is the optional dependency ``fast`` (``pip install fracgrasp[fast]``).  Without it, or with
 the environment variable ``FRACGRASP_NUMBA=0``, :func:`enabled` is False and the engine takes its
