@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
+from tiers import property_tiers
 
 import fracgrasp as fg
 from fracgrasp.core import validation
@@ -213,12 +214,7 @@ def _sampled_optimum(m, s, criterion, B, T, weights=(1.0, 1.0), n=40001):
     return float(norms.min())
 
 
-@settings(max_examples=150, deadline=None)
-@given(
-    task=tasks(),
-    weights=st.one_of(st.none(), st.tuples(st.floats(0.1, 10.0), st.floats(0.1, 10.0))),
-)
-def test_exact_optimum_matches_dense_sampling(task, weights):
+def exact_optimum_matches_dense_sampling(task, weights):
     m, s, length, criterion, limits = task
     w = failure_wrench(
         m, s, length, **limits, options=FailureOptions(criterion=criterion, weights=weights)
@@ -234,9 +230,21 @@ def test_exact_optimum_matches_dense_sampling(task, weights):
         assert w.objective >= sampled * (1 - 1e-3)
 
 
-@settings(max_examples=150, deadline=None)
-@given(task=tasks())
-def test_result_lies_on_the_failure_boundary_inside_the_box(task):
+# one body in both tiers (tests/tiers.py): its first 40 examples here, all 150 in the slow tier
+test_exact_optimum_matches_dense_sampling, test_exact_optimum_matches_dense_sampling_150 = (
+    property_tiers(
+        exact_optimum_matches_dense_sampling,
+        dict(
+            task=tasks(),
+            weights=st.one_of(st.none(), st.tuples(st.floats(0.1, 10.0), st.floats(0.1, 10.0))),
+        ),
+        examples=150,
+        default=40,
+    )
+)
+
+
+def result_lies_on_the_failure_boundary_inside_the_box(task):
     m, s, length, criterion, limits = task
     w = failure_wrench(m, s, length, **limits, options=FailureOptions(criterion=criterion))
     if not w.feasible:
@@ -249,9 +257,17 @@ def test_result_lies_on_the_failure_boundary_inside_the_box(task):
     assert w.wrench.tolist() == [0.0, 0.0, 0.0, w.M_b, 0.0, w.M_t]
 
 
-@settings(max_examples=100, deadline=None)
-@given(task=tasks())
-def test_closed_form_and_boundary_solver_agree(task):
+test_result_lies_on_the_failure_boundary_inside_the_box, test_result_lies_on_the_boundary_150 = (
+    property_tiers(
+        result_lies_on_the_failure_boundary_inside_the_box,
+        dict(task=tasks()),
+        examples=150,
+        default=40,
+    )
+)
+
+
+def closed_form_and_boundary_solver_agree(task):
     m, s, length, criterion, limits = task
     assume(criterion != "shigley_modified_mohr")
     a = failure_wrench(
@@ -269,9 +285,14 @@ def test_closed_form_and_boundary_solver_agree(task):
         assert b.required_max_twist == pytest.approx(a.required_max_twist, rel=1e-8)
 
 
-@settings(max_examples=60, deadline=None)
-@given(task=tasks(), k=st.floats(0.1, 10.0), s_geo=st.floats(0.2, 5.0))
-def test_homogeneity(task, k, s_geo):
+test_closed_form_and_boundary_solver_agree, test_closed_form_and_boundary_solver_agree_100 = (
+    property_tiers(
+        closed_form_and_boundary_solver_agree, dict(task=tasks()), examples=100, default=25
+    )
+)
+
+
+def homogeneity(task, k, s_geo):
     """Scaling strengths and moduli by k scales the wrench by k; scaling c and length by s, by s^3."""
     m, s, length, criterion, limits = task
     w = failure_wrench(m, s, length, **limits, options=FailureOptions(criterion=criterion))
@@ -310,13 +331,19 @@ def test_homogeneity(task, k, s_geo):
         )
 
 
+test_homogeneity, test_homogeneity_60 = property_tiers(
+    homogeneity,
+    dict(task=tasks(), k=st.floats(0.1, 10.0), s_geo=st.floats(0.2, 5.0)),
+    examples=60,
+    default=15,
+)
+
+
 def _norm(w):
     return w.norm if w.feasible else math.inf
 
 
-@settings(max_examples=60, deadline=None)
-@given(task=tasks(), factors=st.lists(st.floats(0.05, 3.0), min_size=2, max_size=5))
-def test_monotone_in_delta_and_theta(task, factors):
+def monotone_in_delta_and_theta(task, factors):
     m, s, length, criterion, limits = task
     A = pure_bending_moment(m, s, criterion)
     At = pure_torsion_moment(m, s, criterion)
@@ -355,9 +382,15 @@ def test_monotone_in_delta_and_theta(task, factors):
     assert all(b <= a * (1 + 1e-9) for a, b in zip(norms, norms[1:], strict=False))
 
 
-@settings(max_examples=80, deadline=None)
-@given(task=infeasible_tasks())
-def test_required_relaxation_is_the_smallest(task):
+test_monotone_in_delta_and_theta, test_monotone_in_delta_and_theta_60 = property_tiers(
+    monotone_in_delta_and_theta,
+    dict(task=tasks(), factors=st.lists(st.floats(0.05, 3.0), min_size=2, max_size=5)),
+    examples=60,
+    default=15,
+)
+
+
+def required_relaxation_is_the_smallest(task):
     m, s, length, criterion, limits = task
     w = failure_wrench(m, s, length, **limits, options=FailureOptions(criterion=criterion))
     assume(not w.feasible)
@@ -398,6 +431,13 @@ def test_required_relaxation_is_the_smallest(task):
     ).feasible
     # The deflection reading of the same requirement: delta = slope * length / 2.
     assert w.required_max_deflection == pytest.approx(d_req * length / 2, rel=1e-12)
+
+
+test_required_relaxation_is_the_smallest, test_required_relaxation_is_the_smallest_80 = (
+    property_tiers(
+        required_relaxation_is_the_smallest, dict(task=infeasible_tasks()), examples=80, default=20
+    )
+)
 
 
 def test_deflection_and_bend_angle_readings_agree(steel):
