@@ -674,10 +674,20 @@ def max_wrench_batch(
     >>> from fracgrasp.grasping.grasp import antipodal_grasp
     >>> g = antipodal_grasp(0.01, 0.5, max_normal_force=10.0, n_sides=64)
     >>> rz = np.array([[0.0, -1, 0], [1, 0, 0], [0, 0, 1]])
-    >>> res = max_wrench_batch(g, ([np.eye(3), rz], np.zeros((2, 3))),
-    ...                        [[0, 0, 0, 0, 0, 1.0], [0, 0, 0, 1.0, 0, 0]], "moment")
-    >>> res.method, res.values.round(9).tolist()
-    ('support', [[[0.1, 0.0], [0.1, 0.1]]])
+    >>> P, D = ([np.eye(3), rz], np.zeros((2, 3))), [[0, 0, 0, 0, 0, 1.0], [0, 0, 0, 1.0, 0, 0]]
+    >>> res = max_wrench_batch(g, P, D, "moment")
+    >>> res.values.round(9).tolist()
+    [[[0.1, 0.0], [0.1, 0.1]]]
+
+    'auto' took the support functions or the simplex by their flop counts, weighted per path
+    (:data:`SIMPLEX_FLOP_COST`: on four LPs the support functions on the compiled path, the
+    simplex on the numpy path); both methods give these values:
+
+    >>> res.method in ("support", "simplex")
+    True
+    >>> [np.allclose(max_wrench_batch(g, P, D, "moment", method=m).values, res.values, atol=1e-12)
+    ...  for m in ("support", "simplex")]
+    [True, True]
     """
     if method not in METHODS:
         raise ValueError(f"method must be one of {METHODS}, got {method!r}")
