@@ -27,6 +27,8 @@ fracgrasp.crop.parameters.CropParameterError: stem_radius_mm must be positive, g
 from __future__ import annotations
 
 import csv
+import functools
+import hashlib
 import math
 import re
 import warnings
@@ -172,14 +174,22 @@ def _check_log(path: tuple[Path, ...], text: str, origin: str) -> tuple[str, ...
     instance) as text, so that they are shown once, by whoever reports them.
     """
 
+    files = tuple((p, hashlib.sha256(p.read_bytes()).hexdigest()) for p in path)
     try:
-        with warnings.catch_warnings(record=True) as caught:
-            warnings.simplefilter("always")
-            fit_friction_table(sliding_table(load_rig_logs(list(path))))
+        return _log_warnings(files)
     except (ValueError, KeyError) as exc:  # RigLogError is a ValueError naming file, column and row
         raise CropParameterError(
             "friction_log", text, f"friction_log {text!r} fails validation: {exc}", origin
         ) from None
+
+
+@functools.lru_cache(maxsize=32)
+def _log_warnings(files: tuple[tuple[Path, str], ...]) -> tuple[str, ...]:
+    """The loader's and the fit's warnings for these logs, each given with its content's digest:
+    the same unchanged logs are fitted once a process (every row and table check validates them)."""
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        fit_friction_table(sliding_table(load_rig_logs([p for p, _ in files])))
     return tuple(dict.fromkeys(str(w.message) for w in caught))
 
 
