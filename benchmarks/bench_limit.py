@@ -152,7 +152,7 @@ def flop_counts(points, data, n_dirs: int, n_wrench: int):
     n_sets = points[0].shape[0]
     model = (set_flops * n_sets + dir_flops * n_wrench) / n_wrench
     P, edges, n_edges = kernel_inputs(points, data)
-    kernels.enabled() or sys.exit("bench_limit needs numba for the kernel's counts")
+    # compiled with numba; without it the same functions run as Python (slower, same counts)
     kept, facets, _ = kernels.planar_facets(P, edges, n_edges, SPAN_TOL)
     V = P.shape[2]
     n_c = len(points)
@@ -199,7 +199,7 @@ def main(argv=None) -> None:
     )
     counts = {"model": model, "executed": executed, "necessary": necessary}
     print("flops per wrench: " + ", ".join(f"{k} {v:.0f}" for k, v in counts.items()))
-    paths = [True, False] if kernels.available() else [False]
+    paths = [True, False] if kernels.enabled() else [False]
     names = ["numba" if c else "numpy" for c in paths]
     per_round: dict[str, list] = {n: [] for n in names}
     rates, answers = [], {}
