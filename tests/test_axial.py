@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from tiers import property_tiers
 
 from fracgrasp.mechanics.axial import (
     STRATEGIES,
@@ -203,15 +204,7 @@ def test_mixing_a_force_and_a_moment_needs_levers():
 limit = st.one_of(st.none(), st.floats(0.005, 2.0))
 
 
-@given(
-    st.sampled_from([DUCT, BRIT]),
-    limit,
-    limit,
-    st.floats(0.005, 0.2),
-    st.floats(0.002, 0.2),
-)
-@settings(max_examples=30, deadline=None)
-def test_more_loads_never_cost_more_and_the_optimum_fails_the_stem(m, bend, twist, l_b, l_t):
+def more_loads_never_cost_more_and_the_optimum_fails_the_stem(m, bend, twist, l_b, l_t):
     lim = {"max_bend_angle": bend, "max_twist": twist}
     out = {s: failure_load(m, STEM, LENGTH, s, limits=lim, levers=(l_b, l_t)) for s in STRATEGIES}
     full = out["bend_twist_and_pull"]
@@ -224,6 +217,22 @@ def test_more_loads_never_cost_more_and_the_optimum_fails_the_stem(m, bend, twis
             assert g == pytest.approx(1.0, rel=1e-9), name
             assert w.M_b <= w.M_b_max * (1 + 1e-9) and w.M_t <= w.M_t_max * (1 + 1e-9)
     assert out["twist_and_pull"].objective <= out["pull"].objective * (1 + 1e-12)
+
+
+# one body in both tiers (tests/tiers.py): its first 10 examples here, all 30 in the slow tier
+(
+    test_more_loads_never_cost_more_and_the_optimum_fails_the_stem,
+    test_more_loads_never_cost_more_and_the_optimum_fails_the_stem_30,
+) = property_tiers(
+    more_loads_never_cost_more_and_the_optimum_fails_the_stem,
+    st.sampled_from([DUCT, BRIT]),
+    limit,
+    limit,
+    st.floats(0.005, 0.2),
+    st.floats(0.002, 0.2),
+    examples=30,
+    default=10,
+)
 
 
 @pytest.mark.parametrize("m", [DUCT, BRIT])
@@ -272,15 +281,7 @@ def test_twist_and_pull_closed_form_against_a_dense_envelope(criterion, a, b, t_
         assert math.hypot(a * fu, b * math.sqrt(u)) >= math.hypot(a * f, b * t) * (1 - 1e-13)
 
 
-@given(
-    st.sampled_from([DUCT, BRIT]),
-    limit,
-    limit,
-    st.floats(0.005, 0.2),
-    st.floats(0.002, 0.2),
-)
-@settings(max_examples=25, deadline=None)
-def test_full_optimum_against_the_closed_form_envelope_in_one_variable(m, bend, twist, l_b, l_t):
+def full_optimum_against_the_closed_form_envelope_in_one_variable(m, bend, twist, l_b, l_t):
     # With s = sigma / S at the outer fibre: t = M_t / T0 = sqrt(1 - s^2) (von Mises) or
     # sqrt(1 - s) (modified Mohr); sigma's cheapest split is the Lagrange point clipped at B.
     lim = {"max_bend_angle": bend, "max_twist": twist}
@@ -305,3 +306,19 @@ def test_full_optimum_against_the_closed_form_envelope_in_one_variable(m, bend, 
     fine = np.linspace(s[max(i - 1, 0)], s[min(i + 1, len(s) - 1)], 200001)
     best = float(np.min(cost(fine)))
     assert w.objective == pytest.approx(best, rel=1e-9)
+
+
+# one body in both tiers (tests/tiers.py): its first 8 examples here, all 25 in the slow tier
+(
+    test_full_optimum_against_the_closed_form_envelope_in_one_variable,
+    test_full_optimum_against_the_closed_form_envelope_in_one_variable_25,
+) = property_tiers(
+    full_optimum_against_the_closed_form_envelope_in_one_variable,
+    st.sampled_from([DUCT, BRIT]),
+    limit,
+    limit,
+    st.floats(0.005, 0.2),
+    st.floats(0.002, 0.2),
+    examples=25,
+    default=8,
+)

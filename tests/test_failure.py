@@ -234,10 +234,8 @@ def exact_optimum_matches_dense_sampling(task, weights):
 test_exact_optimum_matches_dense_sampling, test_exact_optimum_matches_dense_sampling_150 = (
     property_tiers(
         exact_optimum_matches_dense_sampling,
-        dict(
-            task=tasks(),
-            weights=st.one_of(st.none(), st.tuples(st.floats(0.1, 10.0), st.floats(0.1, 10.0))),
-        ),
+        task=tasks(),
+        weights=st.one_of(st.none(), st.tuples(st.floats(0.1, 10.0), st.floats(0.1, 10.0))),
         examples=150,
         default=40,
     )
@@ -260,7 +258,7 @@ def result_lies_on_the_failure_boundary_inside_the_box(task):
 test_result_lies_on_the_failure_boundary_inside_the_box, test_result_lies_on_the_boundary_150 = (
     property_tiers(
         result_lies_on_the_failure_boundary_inside_the_box,
-        dict(task=tasks()),
+        task=tasks(),
         examples=150,
         default=40,
     )
@@ -286,9 +284,7 @@ def closed_form_and_boundary_solver_agree(task):
 
 
 test_closed_form_and_boundary_solver_agree, test_closed_form_and_boundary_solver_agree_100 = (
-    property_tiers(
-        closed_form_and_boundary_solver_agree, dict(task=tasks()), examples=100, default=25
-    )
+    property_tiers(closed_form_and_boundary_solver_agree, task=tasks(), examples=100, default=25)
 )
 
 
@@ -333,7 +329,9 @@ def homogeneity(task, k, s_geo):
 
 test_homogeneity, test_homogeneity_60 = property_tiers(
     homogeneity,
-    dict(task=tasks(), k=st.floats(0.1, 10.0), s_geo=st.floats(0.2, 5.0)),
+    task=tasks(),
+    k=st.floats(0.1, 10.0),
+    s_geo=st.floats(0.2, 5.0),
     examples=60,
     default=15,
 )
@@ -384,7 +382,8 @@ def monotone_in_delta_and_theta(task, factors):
 
 test_monotone_in_delta_and_theta, test_monotone_in_delta_and_theta_60 = property_tiers(
     monotone_in_delta_and_theta,
-    dict(task=tasks(), factors=st.lists(st.floats(0.05, 3.0), min_size=2, max_size=5)),
+    task=tasks(),
+    factors=st.lists(st.floats(0.05, 3.0), min_size=2, max_size=5),
     examples=60,
     default=15,
 )
@@ -435,7 +434,7 @@ def required_relaxation_is_the_smallest(task):
 
 test_required_relaxation_is_the_smallest, test_required_relaxation_is_the_smallest_80 = (
     property_tiers(
-        required_relaxation_is_the_smallest, dict(task=infeasible_tasks()), examples=80, default=20
+        required_relaxation_is_the_smallest, task=infeasible_tasks(), examples=80, default=20
     )
 )
 

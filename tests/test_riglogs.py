@@ -8,9 +8,9 @@ import warnings
 import numpy as np
 import pandas as pd
 import pytest
-from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
+from tiers import property_tiers
 
 from fracgrasp.core.logfiles import read_log_header as shared_read_log_header
 from fracgrasp.friction.identification import fit_friction_table
@@ -181,14 +181,7 @@ def test_write_requires_the_simulated_flag(tmp_path):
         write_rig_log(tmp_path / "x.csv", df, meta)
 
 
-@given(
-    st.floats(-180, 180),
-    st.floats(0.2, 8.0),
-    st.floats(0.05, 1.0),
-    st.lists(st.floats(-math.pi, math.pi), min_size=3, max_size=3),
-)
-@settings(max_examples=25, deadline=None)
-def test_extraction_recovers_forces_in_any_sensor_frame(tmp_path_factory, direction, fn, mu, euler):
+def extraction_recovers_forces_in_any_sensor_frame(tmp_path_factory, direction, fn, mu, euler):
     frame = (
         Rotation.from_euler("xyz", euler).as_matrix().T
     )  # rows: contact axes in the sensor frame
@@ -205,6 +198,21 @@ def test_extraction_recovers_forces_in_any_sensor_frame(tmp_path_factory, direct
     row = sliding_table(log).iloc[0]
     assert row["mu"] == pytest.approx(mu, rel=1e-9)
     assert row["friction_angle_deg"] == pytest.approx(180.0, abs=1e-6)
+
+
+# one body in both tiers (tests/tiers.py): its first 8 examples here, all 25 in the slow tier
+(
+    test_extraction_recovers_forces_in_any_sensor_frame,
+    test_extraction_recovers_forces_in_any_sensor_frame_25,
+) = property_tiers(
+    extraction_recovers_forces_in_any_sensor_frame,
+    st.floats(-180, 180),
+    st.floats(0.2, 8.0),
+    st.floats(0.05, 1.0),
+    st.lists(st.floats(-math.pi, math.pi), min_size=3, max_size=3),
+    examples=25,
+    default=8,
+)
 
 
 def test_bias_must_be_removable(good_log):

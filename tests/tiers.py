@@ -13,13 +13,13 @@ import pytest
 from hypothesis import given, settings
 
 
-def property_tiers(body: Callable, strategies: dict, examples: int, default: int):
-    """``(default_test, slow_test)``: ``body`` under ``@given(**strategies)`` with ``default``
-    examples, and marked slow with all ``examples`` (hypothesis derandomized: the same examples
-    every run, tests/conftest.py).  Bind both to ``test_*`` names of the module.
+def property_tiers(body: Callable, *strategies, examples: int, default: int, **named):
+    """``(default_test, slow_test)``: ``body`` under ``@given(*strategies, **named)`` with
+    ``default`` examples, and marked slow with all ``examples`` (hypothesis derandomized: the
+    same examples every run, tests/conftest.py).  Bind both to ``test_*`` names of the module.
     """
     if not 0 < default < examples:
         raise ValueError(f"default must be between 0 and examples={examples}, got {default}")
-    fast = settings(max_examples=default, deadline=None)(given(**strategies)(body))
-    full = settings(max_examples=examples, deadline=None)(given(**strategies)(body))
+    fast = settings(max_examples=default, deadline=None)(given(*strategies, **named)(body))
+    full = settings(max_examples=examples, deadline=None)(given(*strategies, **named)(body))
     return fast, pytest.mark.slow(full)
