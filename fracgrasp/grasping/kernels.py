@@ -523,8 +523,8 @@ def _polygon(X, edges, n_edges, plane, S, out):  # pragma: no cover - compiled
     V = X.shape[0]
     Ep = _padded(n_edges)
     pl0, pl1, pl2 = plane[0], plane[1], plane[2]
-    for e in range(Ep):  # the padding: the zero edge (never kept, below)
-        a, b = (edges[e, 0], edges[e, 1]) if e < n_edges else (0, 0)
+    for e in range(n_edges):
+        a, b = edges[e, 0], edges[e, 1]
         x0, x1, x2 = X[a, 0], X[a, 1], X[a, 2]
         v0, v1, v2 = X[b, 0] - x0, X[b, 1] - x1, X[b, 2] - x2
         n0 = v1 * pl2 - v2 * pl1
@@ -532,8 +532,30 @@ def _polygon(X, edges, n_edges, plane, S, out):  # pragma: no cover - compiled
         n2 = v0 * pl1 - v1 * pl0
         S[_N0 * ROW + e], S[_N1 * ROW + e], S[_N2 * ROW + e] = n0, n1, n2
         S[_OFF * ROW + e] = x0 * n0 + x1 * n1 + x2 * n2
+    for e in range(n_edges, Ep):  # the padding: the zero edge (never kept, below)
+        S[_N0 * ROW + e], S[_N1 * ROW + e], S[_N2 * ROW + e], S[_OFF * ROW + e] = 0.0, 0.0, 0.0, 0.0
+    for e in range(Ep):
         S[_HI * ROW + e], S[_LO * ROW + e] = -np.inf, np.inf
-    for k in range(V):  # the side test, vectorised over the edges
+    V4 = V - V % 4
+    for k in range(0, V4, 4):  # the side test, vectorised over the edges, four points a pass
+        x00, x01, x02 = X[k, 0], X[k, 1], X[k, 2]
+        x10, x11, x12 = X[k + 1, 0], X[k + 1, 1], X[k + 1, 2]
+        x20, x21, x22 = X[k + 2, 0], X[k + 2, 1], X[k + 2, 2]
+        x30, x31, x32 = X[k + 3, 0], X[k + 3, 1], X[k + 3, 2]
+        for e in range(Ep):
+            m0, m1, m2 = S[_N0 * ROW + e], S[_N1 * ROW + e], S[_N2 * ROW + e]
+            off = S[_OFF * ROW + e]
+            hi, lo = S[_HI * ROW + e], S[_LO * ROW + e]
+            side = (m0 * x00 + m1 * x01 + m2 * x02) - off
+            hi, lo = (side if side > hi else hi), (side if side < lo else lo)
+            side = (m0 * x10 + m1 * x11 + m2 * x12) - off
+            hi, lo = (side if side > hi else hi), (side if side < lo else lo)
+            side = (m0 * x20 + m1 * x21 + m2 * x22) - off
+            hi, lo = (side if side > hi else hi), (side if side < lo else lo)
+            side = (m0 * x30 + m1 * x31 + m2 * x32) - off
+            hi, lo = (side if side > hi else hi), (side if side < lo else lo)
+            S[_HI * ROW + e], S[_LO * ROW + e] = hi, lo
+    for k in range(V4, V):  # the points left over, one a pass
         x0, x1, x2 = X[k, 0], X[k, 1], X[k, 2]
         for e in range(Ep):
             n_x = S[_N0 * ROW + e] * x0 + S[_N1 * ROW + e] * x1 + S[_N2 * ROW + e] * x2
@@ -623,27 +645,34 @@ def _others_height(Pg, i, j, S, Kp):  # pragma: no cover - compiled
 @_jit
 def _keep_facets(S, Kp, F, J):  # pragma: no cover - compiled
     """Append the facets among the ``Kp`` pairs to ``F`` (4, cap) from column ``J``: the normal
-    ``a`` and its height ``h`` (divided later, facets only: :func:`_to_polar`); the new count."""
-    for q in range(Kp):  # unconditional stores, conditional count: no branch to mispredict
-        F[0, J], F[1, J], F[2, J] = S[_A0 * ROW + q], S[_A1 * ROW + q], S[_A2 * ROW + q]
-        F[3, J] = S[_H * ROW + q]
-        J += 1 if S[_PAIR_OK * ROW + q] > 0.0 else 0
-    return J
+    ``a`` and its height ``h`` (divided later, facets only: :func:`_to_polar`); the new count.
+    The pairs' indices are compacted first (one store a pair, a conditional count: no branch to
+    mispredict), then the facets' four values gathered."""
+    n = 0
+    for q in range(Kp):
+        S[_IDX * ROW + n] = q
+        n += 1 if S[_PAIR_OK * ROW + q] > 0.0 else 0
+    for t in range(n):
+        q = int(S[_IDX * ROW + t])
+        F[0, J + t], F[1, J + t], F[2, J + t] = S[_A0 * ROW + q], S[_A1 * ROW + q], S[_A2 * ROW + q]
+        F[3, J + t] = S[_H * ROW + q]
+    return J + n
 
 
 @_jit
 def _to_polar(F, J, polar):  # pragma: no cover - compiled
-    """``polar[:, k] = a_k / max(h_k, 1e-300)`` for the ``J`` facets of ``F`` (4, cap), then zero
-    columns up to a multiple of :data:`LANE` (the zero polar point); the padded count."""
+    """``polar[:, k] = a_k / max(h_k, 1e-300)`` for the ``J`` facets of ``F`` (4, cap) and the
+    padding up to a multiple of :data:`LANE` (the zero normal at height 1: the zero polar point,
+    so the division runs in whole vectors); the padded count."""
     Jp = _padded(J)
-    for k in range(J):
+    for k in range(J, Jp):  # padding: the zero normal at height 1
+        F[0, k], F[1, k], F[2, k], F[3, k] = 0.0, 0.0, 0.0, 1.0
+    for k in range(Jp):
         h = F[3, k]
         h = h if h > 1e-300 else 1e-300
         polar[0, k] = F[0, k] / h
         polar[1, k] = F[1, k] / h
         polar[2, k] = F[2, k] / h
-    for k in range(J, Jp):
-        polar[0, k], polar[1, k], polar[2, k] = 0.0, 0.0, 0.0
     return Jp
 
 
