@@ -517,14 +517,17 @@ def _by_hull(progs, grasps, b: _Batch, torque_scale):
 
 METHODS = ("auto", "support", "hull", "simplex")  # of max_wrench_batch
 
-SIMPLEX_FLOP_COST: dict = {"compiled": 14.0, "numpy": 2.0}
+SIMPLEX_FLOP_COST: dict = {"compiled": 7.4, "numpy": 2.3}
 """Time of one flop of the batched simplex in units of one flop of the support functions, on
 the compiled and the numpy path, for ``'auto'``'s choice between them (:func:`_support_pays`):
 the simplex's flops come with ratio tests, certification and per-LP set-up, the numpy support
-functions' with their ``(G, n_d, J)`` temporaries.  Fitted to benchmarks/bench_engine.py's
-ring maps (2 and 4 contacts, 500 sets x 60 directions) and sphere cases (3-6 tips, 10,000
-sets x 3 directions), both methods forced on both paths (flop counts over times: 11-16 on the
-compiled path's sphere cases, 1.5-2.8 on the numpy path's), on the 2-core machine."""
+functions' with their ``(G, n_d, J)`` temporaries.  Measured by benchmarks/fit_simplex_cost.py
+(benchmarks/bench_engine.py's ring maps, 2 and 4 contacts, 500 sets x 60 directions, and sphere
+cases, 3-6 tips, 10,000 sets x 3 directions, both methods forced on both paths, CPU time): the
+per-case factors were 1.1-11.9 on the compiled path (6.2-11.9 on the sphere cases) and 0.77-2.0
+on the numpy path (its bounded-variable simplex); 'auto' picks the faster method in every case
+for a constant in [5.7, 9.7) compiled, [0.89, 5.7) numpy, and each constant is the geometric
+middle of its interval (the 2-core machine at load ~13-16)."""
 
 
 def _support_pays(progs, R, t, rows, n_t) -> bool:
@@ -534,7 +537,7 @@ def _support_pays(progs, R, t, rows, n_t) -> bool:
     The support functions build every facet of each distinct projected set once and serve its
     directions; the simplex pays per LP.  A map of few placements with many directions (one
     set per site and roll, 60 directions) goes to the support functions; random placements
-    with three directions each (one set per placement) go to the simplex beyond five contacts
+    with three directions each (one set per placement) go to the simplex beyond three contacts
     on the compiled path, beyond two on the numpy path."""
     G, N = R.shape[:2]
     gidx = np.repeat(np.arange(G), N)
