@@ -20,7 +20,7 @@ ALLOW_ROOT := $(if $(filter 0,$(shell id -u)),--allow-root,)
 # No MPLBACKEND here: without a display matplotlib picks Agg by itself, and
 # an exported Agg would stop papermill kernels from drawing figures inline.
 
-.PHONY: venv numba-cache browser test unit notebooks reproduce reproduce-notebooks reproduce-batch docs docs-site lab lint bench clean \
+.PHONY: venv numba-cache browser test test-slow unit notebooks reproduce reproduce-notebooks reproduce-batch docs docs-site lab lint bench clean \
 	lint-ruff lint-format lint-types lint-structure
 
 venv: $(STAMP)
@@ -54,14 +54,17 @@ browser:
 
 ## make test: lint (ruff, format, mypy, structure), unit/property tests and doctests, every notebook
 ## executed once (its copy feeds the docs), the docs with warnings as errors, the browser tiers (docs
-## pages, JupyterLab), then the physics tests and notebook 09 under two round-off seeds and tests
-## under another OpenBLAS core type.  Every step runs even when an earlier one failed (make -k), so
-## one run shows every failure; make test fails if any step did.  The steps run two at a time
-## (TEST_JOBS, the machine's two cores; each step's output whole when it ends, -Otarget) and each
-## prints its wall time ("[step: N s]").
-# Longest first, so that two jobs end at about the same time: the slow tier (test-coretype, two
-# jobs), the notebooks (then the docs and their pages), the unit tier, the round-off runs.
-TEST_STEPS := test-coretype test-notebooks test-docs test-browser test-unit test-perturbed test-lab lint
+## pages, JupyterLab), then the physics tests and notebook 09 under two round-off seeds and the
+## BLAS-deciding tests under another OpenBLAS core type.  Every step runs even when an earlier one
+## failed (make -k), so one run shows every failure; make test fails if any step did.  The steps run
+## two at a time (TEST_JOBS, the machine's two cores; each step's output whole when it ends, -Otarget)
+## and each prints its wall time ("[step: N s]").
+## make test-slow: the slow tier, the long cross-checks (the agreement study of 200 grasps, whole maps,
+## batch runs, every hypothesis example), each of which has a representative in make test's default
+## tier, under another OpenBLAS core type.  CI (.ci/run) runs make test, then make test-slow.
+# Longest first, so that two jobs end at about the same time: the notebooks (then the docs and their
+# pages), the unit tier, the round-off runs.
+TEST_STEPS := test-notebooks test-docs test-browser test-unit test-perturbed test-lab test-coretype-default lint
 TEST_JOBS ?= 2
 # Another CPU changes the last digits of every number (BLAS kernels, SIMD paths).  The physics
 # tests and notebook 09 run again with every MuJoCo input moved by 1e-9 relative under each seed of
@@ -73,9 +76,9 @@ PERTURB_SEEDS ?= 1 2
 OTHER_CORETYPES ?= Prescott SandyBridge
 OTHER_CORETYPE := $(firstword $(OTHER_CORETYPES))
 PHYSICS_TESTS := tests/test_physics.py tests/test_soft_finger.py tests/test_elliptic_friction.py
-# The OTHER_CORETYPE run is the only run of the slow tier (the long cross-checks: the agreement
-# study of 200 grasps, whole maps, batch runs; each has a representative in the default tier, which
-# test-unit runs with the machine's own kernels), so it costs no test run of its own there.  Of the
+# The slow tier (make test-slow: the long cross-checks, each with a representative in the default
+# tier, which test-unit runs with the machine's own kernels) runs only under OTHER_CORETYPE, so it
+# costs no test run of its own with the machine's kernels.  Of the
 # default tier it repeats the files whose code takes a decision from BLAS results, where another
 # kernel's last digit could flip it: rank and span from an SVD (quality.task_rows, the agreement
 # study's projected directions, the engine's projected sets, the simplex's pivots); MuJoCo against
@@ -93,16 +96,18 @@ test:
 	@$(MAKE) --no-print-directory -j2 numba-cache browser
 	@$(MAKE) --no-print-directory -k -j$(TEST_JOBS) -Otarget $(TEST_STEPS)
 
+test-slow: numba-cache
+	@$(MAKE) --no-print-directory -k -j$(TEST_JOBS) -Otarget $(SLOW_STEPS)
+
 # One seed a job, so that make runs the two at once; physics tests and notebook 09 in one pytest,
 # seed k under the k-th kernel of OTHER_CORETYPES (seed 1 under Prescott, seed 2 under SandyBridge).
 test-perturbed: $(addprefix test-perturbed-,$(PERTURB_SEEDS))
 $(addprefix test-perturbed-,$(PERTURB_SEEDS)): test-perturbed-%: $(STAMP)
 	$(call timed,FRACGRASP_PERTURB=$* OPENBLAS_CORETYPE=$(word $*,$(OTHER_CORETYPES)) FRACGRASP_QUICK=1 $(PY) -m pytest -q -m "not slow" $(PHYSICS_TESTS) --nbmake --nbmake-timeout=600 notebooks/09_physics_check.ipynb)
 
-# Three jobs, so that make can run the slow tier beside the rest: its batch files (processes and
-# kernels: SLOW_BATCH_TESTS) and its other files are two jobs of about equal length (the slow tier
-# in one job was make test's long pole, ~270 s against ~140 s for the next step).
-test-coretype: test-coretype-slow test-coretype-slow-batch test-coretype-default
+# The slow tier as two jobs of about equal length: its batch files (processes and kernels:
+# SLOW_BATCH_TESTS) and its other files.
+SLOW_STEPS := test-coretype-slow test-coretype-slow-batch
 SLOW_BATCH_TESTS := tests/test_batch.py tests/test_batch_faults.py
 test-coretype-slow: $(STAMP)
 	$(call timed,$(CORETYPE) $(PY) -m pytest tests -q -m "slow and not browser and not notebook" $(addprefix --ignore=,$(SLOW_BATCH_TESTS)))
@@ -111,7 +116,7 @@ test-coretype-slow-batch: $(STAMP)
 test-coretype-default: $(STAMP)
 	$(call timed,$(CORETYPE) $(PY) -m pytest -q -m "not slow and not browser and not notebook" $(CORETYPE_TESTS))
 
-# the default and notebook tiers and the doctests, with this machine's kernels (slow: test-coretype);
+# the default and notebook tiers and the doctests, with this machine's kernels (slow: make test-slow);
 # make unit runs the same without the notebook tier, in two processes (make test's steps already
 # keep both cores busy, so here it is one process: no module is imported or set up twice)
 test-unit: $(STAMP)
@@ -146,8 +151,8 @@ $(addprefix unit-shard-,$(UNIT_SHARDS)): unit-shard-%: $(STAMP)
 
 # here, below the names they use (.PHONY expands its list where it stands); static pattern rules,
 # since make looks for no implicit rule of a phony target
-.PHONY: $(TEST_STEPS) $(addprefix test-perturbed-,$(PERTURB_SEEDS)) test-coretype-slow \
-	test-coretype-slow-batch test-coretype-default $(addprefix unit-shard-,$(UNIT_SHARDS))
+.PHONY: $(TEST_STEPS) $(SLOW_STEPS) $(addprefix test-perturbed-,$(PERTURB_SEEDS)) \
+	$(addprefix unit-shard-,$(UNIT_SHARDS))
 
 ## make reproduce: execute every numbered notebook with papermill (outputs in build/), figures in figures/,
 ## and the crop batch: one HTML report per row of data/crops.csv and reports/index.html.
