@@ -55,7 +55,6 @@ engine's support path uses the same budget (2e6 was the fastest on the 2-core ma
 BOUNDED_CHUNK: int = 1_500_000
 """Elements of a chunk's data in the bounded-variable simplex (:func:`_bounded_chunk`)."""
 
-CRASH = True
 REFRESH: int = 8
 """The bounded-variable simplex recomputes a working basis inverse of more than two rows from
 the data every this many pivots (and at the end); in between it updates it (product form)."""
@@ -413,15 +412,18 @@ def _crash(X, basis, set_of, m):
     ``3 R`` best, each kept when at least a tenth of it lies outside the span of those before)
     are well conditioned from those generators instead of the artificials: at ``alpha = 0``
     any nonsingular working basis with the slacks as keys is feasible, and the ``R``
-    degenerate pivots that would drive the artificials out are saved."""
+    degenerate pivots that would drive the artificials out are saved.  Returns the working
+    basis inverses."""
     wb, Xw, sw = basis
     B, R1, _ = X.shape
     R = R1 - 1
     K = min(m, 3 * R)
     order = np.argsort(-X[:, R, :m], axis=1, kind="stable")[:, :K]
-    cand = np.take_along_axis(X[:, :R, :m], order[:, None, :], axis=2)  # (B, R, K)
+    flat = X.reshape(-1)
+    base = (np.arange(B) * X[0].size)[:, None, None] + (np.arange(R1) * X.shape[2])[None, :, None]
+    cand = flat[base[:, :R] + order[:, None, :]]  # (B, R, K)
     norm0 = np.sqrt(np.einsum("brk,brk->bk", cand, cand))
-    res = cand.copy()
+    res = cand
     taken = np.zeros((B, K), dtype=bool)
     pick = np.zeros((B, R), dtype=np.int64)
     ok = np.ones(B, dtype=bool)
@@ -436,13 +438,15 @@ def _crash(X, basis, set_of, m):
         q = res[rows, :, first] / np.where(ok, norm[rows, first], 1.0)[:, None]
         res -= q[:, :, None] * np.einsum("br,brk->bk", q, res)[:, None, :]
     cols = np.take_along_axis(order, pick, axis=1)
-    Bm = np.take_along_axis(X[:, :R, :m], cols[:, None, :], axis=2)
-    inv = _inverse(Bm)
-    cond = np.abs(inv).max(axis=(1, 2)) * np.abs(Bm).max(axis=(1, 2))
+    Xc = flat[base + cols[:, None, :]]  # (B, R+1, R): the chosen columns
+    inv = _inverse(Xc[:, :R])
+    cond = np.abs(inv).max(axis=(1, 2)) * np.abs(Xc[:, :R]).max(axis=(1, 2))
     ok &= np.isfinite(cond) & (cond < 1e6)
     wb[ok] = cols[ok]
     sw[ok] = set_of[cols[ok]]
-    Xw[ok] = np.take_along_axis(X[ok], cols[ok, None, :], axis=2)
+    Xw[ok] = Xc[ok]
+    inv[~ok] = np.eye(R)  # the artificials' unit columns
+    return inv
 
 
 def _entering(rc, wb, n_var):
@@ -506,8 +510,7 @@ def _bounded_chunk(Wr, A, b, d, sets, max_pivots):
     Xw = np.zeros((B, R + 1, R))
     Xw[:, np.arange(R), np.arange(R)] = 1.0  # the artificials' unit columns
     sw = np.full((B, R), p)
-    if CRASH:
-        _crash(X, (wb, Xw, sw), set_of, m)
+    inv = _crash(X, (wb, Xw, sw), set_of, m)
     F = np.array(b, dtype=float)
     s = np.full(B, np.nan)
     certified = np.zeros(B, dtype=bool)
@@ -515,14 +518,13 @@ def _bounded_chunk(Wr, A, b, d, sets, max_pivots):
     open_ = np.arange(B)
     alive = np.ones(B, dtype=bool)
     set_ids = np.arange(p)
-    inv = np.empty((B, R, R))
     set_ids_c = np.arange(R + 1) * X.shape[2]  # row offsets of a column in one tableau
     pending = np.zeros(B, dtype=bool)  # stopped optimal, not yet certified
     for it in range(max_pivots):
         bland = it >= max_pivots // 2
         n = len(open_)
         rows = np.arange(n)
-        fresh = R <= 2 or it % REFRESH == 0
+        fresh = R <= 2 or (it % REFRESH == 0 and it > 0)  # the crash's inverse at the start
         inv, x, rc = _bounded_prices(X, (Xk, Xw, sw), set_of, F, None if fresh else inv)
         basic_w = wb < n_var
         j, hi, tol = _entering(rc, wb, n_var)
