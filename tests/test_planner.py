@@ -301,3 +301,87 @@ def test_axial_rows_are_named_in_errors():
         fg.MapOptions(task_components=(("pull", "sideways"),))
     with pytest.raises(ValueError, match="takes three or six rows"):
         _sphere_map({"pull": PULL}, method="support")
+
+
+# -- the planner's memo (issue 21 §3: a crop plan asks some maps twice) ---------------------------
+
+
+def _counting(monkeypatch, name):
+    from fracgrasp.grasping import planner
+
+    calls = []
+    inner = getattr(planner, name)
+    monkeypatch.setattr(planner, name, lambda *a, **k: calls.append(1) or inner(*a, **k))
+    planner._SOLVED.store.clear()
+    planner._CANONICAL.store.clear()
+    return calls
+
+
+def test_a_map_asked_again_is_answered_from_the_memo_and_only_the_same_question_is(monkeypatch):
+    calls = _counting(monkeypatch, "_solve_map")
+    fruit = fg.Fruit(0.035, 0.0015, 0.010)
+    sites, az, rolls = fruit.sites(2, 2), [0.0, 0.9], [0.0, 1.1, 2.0]
+    m1, m2 = table2("tomato"), fg.AnisotropicFriction(0.3, 0.0, 0.25)
+    tasks = {"bend": [0, 0, 0, 0.05, 0, 0], "twist": [0, 0, 0, 0, 0, 0.02]}
+    first = fg.quality_map(sites, m1, tasks, 10.0, az, rolls)
+    assert len(calls) == 1
+    again = fg.quality_map(fruit.sites(2, 2), m1, tasks, 10.0, az, rolls)  # new, equal objects
+    signed = {"bend": [0, 0, -0.0, 0.05, 0, 0], "twist": [-0.0, 0, 0, 0, 0, 0.02]}
+    zero_sign = fg.quality_map(sites, m1, signed, 10.0, az, rolls)  # a zero's sign asks the same
+    assert len(calls) == 1
+    for qm in (again, zero_sign):
+        np.testing.assert_array_equal(qm.ratios, first.ratios)
+    other = [
+        fg.quality_map(sites, m2, tasks, 10.0, az, rolls),  # other friction
+        fg.quality_map(sites, m1, {**tasks, "bend": [0, 0, 0, 0.05, 1e-4, 0]}, 10.0, az, rolls),
+        fg.quality_map(sites, m1, tasks, 12.0, az, rolls),  # another finger limit
+        fg.quality_map(sites, m1, tasks, 10.0, az, rolls, fg.MapOptions(n_sides=9)),
+    ]
+    assert len(calls) == 1 + len(other)
+    for qm in other:
+        assert not np.array_equal(qm.ratios, first.ratios)
+    # each answer from the memo is the one a fresh solve gives, bit for bit
+    from fracgrasp.grasping import planner
+
+    planner._SOLVED.store.clear()
+    planner._CANONICAL.store.clear()
+    np.testing.assert_array_equal(
+        fg.quality_map(sites, m1, tasks, 10.0, az, rolls).ratios, first.ratios
+    )
+    first.ratios[...] = 0.0  # a caller changing its map does not change the memo's answer
+    np.testing.assert_array_equal(
+        fg.quality_map(sites, m1, tasks, 10.0, az, rolls).ratios, again.ratios
+    )
+
+
+def test_stem_sites_of_one_round_stem_share_their_canonical_grasps(monkeypatch):
+    from fracgrasp.grasping import planner
+
+    made = []
+    inner = planner.GraspSite.canonical_grasp
+    monkeypatch.setattr(
+        planner.GraspSite,
+        "canonical_grasp",
+        lambda self, *a, **k: made.append(1) or inner(self, *a, **k),
+    )
+    planner._CANONICAL.store.clear()
+    fruit = fg.Fruit(0.035, 0.0015, 0.010)
+    sites, rolls = fruit.sites(4, 2), [0.0, 1.0, 2.0]
+    assert len({s.contacts.tobytes() for s in sites[:4]}) == 1  # the stem's sites: one pair
+    qm = fg.quality_map(sites, 0.4, {"twist": TWIST}, 10.0, [0.0], rolls)
+    assert len(made) <= (1 + 2) * len(rolls) < len(sites) * len(rolls)
+    # the same answer as one LP per candidate
+    lp = fg.quality_map(
+        sites, 0.4, {"twist": TWIST}, 10.0, [0.0], rolls, fg.MapOptions(method="lp")
+    )
+    np.testing.assert_allclose(qm.ratios, lp.ratios, rtol=1e-7)
+
+
+def test_the_memo_drops_its_oldest_answer_beyond_its_size():
+    from fracgrasp.grasping import planner
+
+    memo = planner._Memo(2)
+    for k in "abc":
+        assert memo.get(k, lambda k=k: k.upper()) == k.upper()
+    assert list(memo.store) == ["b", "c"]
+    assert memo.get("b", lambda: "new") == "B" and memo.get(None, lambda: "x") == "x"

@@ -182,3 +182,15 @@ def test_recommend_does_not_pick_between_mirror_grasps_by_round_off():
         cand, ("twist",), np.concatenate([base, base * 0.99], axis=1), 5.0, (0, 5.0), 0
     )
     assert rm.recommend()["index"] == (0, 0, 1)
+
+
+def test_batched_equals_per_sample_with_bootstrap_rows_times_a_factor():
+    """Bootstrap rows times a friction_cv factor: the batched path builds one pyramid per row and
+    scales it per sample; the per-sample path builds each sample's pyramid from its own M."""
+    qm = fg.quality_map(M.fruit.sites(1, 2), FRICTION, FAIL.tasks, 20.0, [0.0, 1.2], ROLLS)
+    base = np.array([FRICTION.mxx, FRICTION.mxy, FRICTION.myy])
+    rows = base * np.array([[1.0, 1.0, 1.0], [1.2, 0.0, 0.9], [0.8, 2.0, 1.1]])
+    u = un.Uncertainty(friction_cv=0.2, strength_cv=0.1, fruit_size_cv=0.1, friction_samples=rows)
+    assert np.unique(u.draw(base, 8, 4)["friction_factor"]).size == 8  # every sample scaled
+    new, old = _both(un.crop_sampling(M, ISOLATED, qm), u, un.MonteCarlo(8, seed=4))
+    _assert_same(new, old)

@@ -64,7 +64,7 @@ def fruit_weight(m, g=9.81) -> float:
 def test_the_scene_scores_the_plans_strategies_with_their_rows(name, strategies):
     m = models.crop_models(ROWS[name].validate())
     plan = {s.strategy: s for s in strategy_candidates(m, strategies) if s.scored}
-    given = spn.scene_tasks_of(strategy_candidates(m, strategies))
+    given = crop_strategies.scored_tasks(strategy_candidates(m, strategies))
     failure = fp.scene_failure(isolated(m), m, strategies, given)
     assert list(failure.strategies) == list(plan)
     for k, s in plan.items():

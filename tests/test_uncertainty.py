@@ -372,3 +372,85 @@ def test_a_truss_that_its_own_weight_would_break_is_rejected_not_counted():
     ):  # a truss too heavy for any sample
         heavy = sc.scaled_fruits(TRUSS, 1.6)
         un.crop_robust_map(M_TRUSS, heavy, qm, un.Uncertainty(), 3, seed=0)
+
+
+# -- the Monte Carlo's per-sample geometry (issue 21 §3) ------------------------------------------
+
+
+def test_a_draw_is_its_base_friction_times_its_factor_in_the_old_stream():
+    """``friction`` = ``friction_base * friction_factor``, drawn as before: the nominal case is the
+    lognormal factor of ``friction_cv`` (first in the stream), a bootstrap row times one."""
+    u = un.Uncertainty(friction_cv=0.2, stem_radius_cv=0.1, strength_cv=0.1, fruit_size_cv=0.1)
+    d = u.draw(NOMINAL, 50, seed=7)
+    rng = np.random.default_rng(7)
+    factor = un.lognormal_factors(rng, 0.2, 50)
+    np.testing.assert_array_equal(d["friction_factor"], factor)
+    np.testing.assert_array_equal(d["friction"], np.outer(factor, NOMINAL))
+    np.testing.assert_array_equal(d["friction_base"], np.tile(NOMINAL, (50, 1)))
+    np.testing.assert_array_equal(d["radius"], un.lognormal_factors(rng, 0.1, 50))
+    rows = np.array([NOMINAL, (0.3, 0.01, 0.2), (0.25, -0.02, 0.3)])
+    for cv in (0.0, 0.3):
+        b = un.Uncertainty(friction_cv=cv, friction_samples=rows).draw(NOMINAL, 40, seed=2)
+        assert {tuple(r) for r in b["friction_base"]} <= {tuple(r) for r in rows}
+        np.testing.assert_array_equal(
+            b["friction"], b["friction_base"] * b["friction_factor"][:, None]
+        )
+        assert (np.all(b["friction_factor"] == 1.0)) == (cv == 0.0)
+
+
+@pytest.mark.parametrize("conservative", [True, False])
+@pytest.mark.parametrize("m", [NOMINAL, (0.3, 0.0, 0.3), (0.2031, -0.0073, 0.2106)])
+def test_the_pyramid_of_a_scaled_friction_is_the_scaled_pyramid_with_the_same_edges(
+    m, conservative
+):
+    """Eq. (10)'s mu is linear in M and the conservative LP homogeneous: the pyramid of c M is
+    diag(c, c, 1) times that of M (what the batched Monte Carlo builds once per base), and a
+    cone's edges are those of its linear image."""
+    from fracgrasp.grasping.edge_structure import contact_edges
+    from fracgrasp.grasping.grasp import contact_pyramid
+
+    g0, _ = contact_pyramid(fg.AnisotropicFriction(*m), 15, conservative)
+    edges0 = {tuple(sorted(e)) for e in contact_edges(g0.T)}
+    for c in (0.7, 0.93, 1.0 + 1e-9, 1.4):
+        g, _ = contact_pyramid(fg.AnisotropicFriction(*(c * np.asarray(m))), 15, conservative)
+        np.testing.assert_allclose(g0 * [c, c, 1.0], g, rtol=1e-12, atol=1e-15)
+        assert {tuple(sorted(e)) for e in contact_edges(g.T)} == edges0
+
+
+def test_a_scaled_fruit_s_sites_are_the_rebuilt_fruit_s():
+    """crop_sampling scales the body sites about the calyx (contacts times the factor, the centre
+    dropping by the polar semi-axis); a fruit rebuilt with the scaled semi-axes has the same."""
+    qm = fg.quality_map(FRUIT.sites(2, 4), FRICTION, FAIL.tasks, 20.0, [0.0], [0.0])
+    sampling = un.crop_sampling(M, ISOLATED, qm)
+    assert sampling.sites(1.0) is qm.sites
+    for z in (0.8, 1.13):
+        f = fg.Fruit(FRUIT.body_radius * z, FRUIT.stem_radius, FRUIT.stem_length, FRUIT.polar * z)
+        rebuilt = f.sites(2, 4, qm.sites[-1].parameter)
+        for a, b in zip(sampling.sites(z), rebuilt, strict=True):
+            assert (a.part, a.parameter) == (b.part, b.parameter)
+            np.testing.assert_allclose(a.contacts, b.contacts, rtol=1e-14, atol=1e-16)
+            np.testing.assert_allclose(a.center, b.center, rtol=1e-14, atol=1e-16)
+            np.testing.assert_array_equal(a.frame, b.frame)
+        assert sampling.sites(z)[-1].center[2] == pytest.approx(
+            -(FRUIT.stem_length + FRUIT.polar * z)
+        )
+
+
+def test_friction_bootstrap_refits_as_fit_friction_table_on_the_drawn_rows():
+    """The columns read once give the refits of fit_friction_table on each resampled table, bit
+    for bit (the same rows drawn, the same fit)."""
+    import warnings
+
+    table = models.crop_models(crops.load_crops()["tomato_riglog"]).friction.table
+    got = un.friction_bootstrap(table, 6, seed=3)
+    rng = np.random.default_rng(3)
+    dirs = np.round(np.asarray(table["direction_deg"], float) % 180.0, 6)
+    want = []
+    while len(want) < 6:
+        idx = rng.integers(0, len(table), len(table))
+        if len(np.unique(dirs[idx])) < min(len(np.unique(dirs)), 3):
+            continue
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            want.append(fg.fit_friction_table(table.iloc[idx].reset_index(drop=True)).params)
+    np.testing.assert_array_equal(got, np.array(want))

@@ -41,7 +41,7 @@ from __future__ import annotations
 
 import math
 import warnings
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, fields, replace
 
 import numpy as np
 
@@ -638,20 +638,97 @@ class BeamSites:
         return self.beam.sites(self.n, self.max_arm, azimuth_rad=azimuth_rad)
 
 
+def _frozen(x):
+    """A hashable stand-in for one input of a map: arrays by dtype, shape and bytes, with a zero's
+    sign dropped (``-0.0`` is ``0.0``: no part of the question), tuples and dataclass fields
+    element by element.  Raises TypeError for what cannot stand in a key."""
+    if isinstance(x, np.ndarray):
+        a = np.ascontiguousarray(x)
+        if a.dtype.kind == "f":
+            a = a + 0.0
+        return ("array", a.dtype.str, a.shape, a.tobytes())
+    if isinstance(x, tuple | list):
+        return tuple(_frozen(v) for v in x)
+    if isinstance(x, float):
+        return x + 0.0
+    hash(x)
+    return x
+
+
+class _Memo:
+    """The last answers of a pure function of a map's inputs, keyed by :func:`_frozen` inputs.
+
+    A crop plan asks the planner the same questions more than once: the plan's map, the scene's
+    map at a pedicel (the same sites, rolls, friction and moment tasks) and the sensitivity's
+    what-if grasps share canonical grasps, and the first two share the moment tasks' solve.  The
+    answers are immutable (frozen grasps, read-only arrays); the oldest is dropped beyond
+    ``size``.
+    """
+
+    def __init__(self, size: int) -> None:
+        self.size = size
+        self.store: dict = {}
+
+    def get(self, key, compute):
+        if key is None:
+            return compute()
+        try:
+            return self.store[key]
+        except KeyError:
+            pass
+        value = compute()
+        if len(self.store) >= self.size:
+            del self.store[next(iter(self.store))]
+        self.store[key] = value
+        return value
+
+
+_CANONICAL = _Memo(8192)
+"""Canonical grasps by (contacts, roll, friction, grasp keywords); closures by rounded contacts."""
+
+_SOLVED = _Memo(8)
+"""``s`` of one kind of rows of a map by (sites, azimuths, rolls, friction, tasks, options)."""
+
+
+def _key(*parts):
+    """:func:`_frozen` of ``parts``, or None (no memo) when one cannot stand in a key."""
+    try:
+        return _frozen(parts)
+    except TypeError:
+        return None
+
+
+def _fields(options) -> tuple:
+    """The fields of a dataclass, in order (arrays kept, for :func:`_frozen`)."""
+    return tuple(getattr(options, f.name) for f in fields(options))
+
+
+def _read_only(solved):
+    """``(s, method)`` of :func:`_solve_map` with ``s`` made read-only (a memo's answer)."""
+    values, method = solved
+    values.setflags(write=False)
+    return values, method
+
+
 def _canonical_grasps(sites, rolls, friction, kw):
-    """Canonical grasp of each (site, roll), its force closure (one test per distinct grasp)."""
+    """Canonical grasp of each (site, roll), its force closure (one test per distinct grasp).
+
+    Sites with the same contacts (every stem site of a round stem) share their grasps; grasps and
+    closures are kept for the next map of the same friction and keywords (:data:`_CANONICAL`; a
+    memo of this call alone when a keyword cannot stand in a key)."""
     closure = np.zeros((len(sites), len(rolls)), dtype=bool)
     canon: dict = {}
     pyramid = ""
-    closed_cache: dict = {}  # closure is invariant under rigid motion: one test per canonical grasp
+    common = _key(friction, sorted(kw.items()))
+    memo = _CANONICAL if common is not None else _Memo(2 * len(sites) * len(rolls) + 1)
     for i, site in enumerate(sites):
         for k, roll in enumerate(rolls):
-            g0 = site.canonical_grasp(friction, roll, **kw)
+            exact = ("grasp", site.contacts.tobytes(), float(roll), common)
+            g0 = memo.get(exact, lambda s=site, r=roll: s.canonical_grasp(friction, r, **kw))
             pyramid = g0.pyramid_kind
-            key = (np.round(site.contacts, 12).tobytes(), float(roll))
-            if key not in closed_cache:
-                closed_cache[key] = force_closure(g0).closed
-            closure[i, k] = closed_cache[key]
+            # closure is invariant under rigid motion: one test per canonical grasp
+            rounded = ("closed", np.round(site.contacts, 12).tobytes(), float(roll), common)
+            closure[i, k] = memo.get(rounded, lambda g=g0: force_closure(g).closed)
             canon[i, k] = g0
     return closure, canon, pyramid
 
@@ -851,10 +928,14 @@ def quality_map(
     closure, canon, pyramid = _canonical_grasps(sites, rolls, friction, kw)
     s = np.zeros((len(sites), len(az), len(rolls), len(T)))
     methods = []
+    where = [(site.contacts, site.center, site.frame) for site in sites]
     for c in dict.fromkeys(comps):  # one solve per kind of rows, in the tasks' order
         idx = [n for n, cn in enumerate(comps) if cn == c]
-        s[..., idx], method = _solve_map(
-            sites, az, canon, closure, T[idx], replace(opts, components=c)
+        sub = replace(opts, components=c, task_components=None)
+        key = _key(where, az, rolls, friction, sorted(kw.items()), T[idx], _fields(sub))
+        s[..., idx], method = _SOLVED.get(
+            key,
+            lambda sub=sub, idx=idx: _read_only(_solve_map(sites, az, canon, closure, T[idx], sub)),
         )
         methods.append(method)
     method = "+".join(dict.fromkeys(methods))

@@ -44,6 +44,7 @@ from ..crop.models import (
     within_limit,
 )
 from ..crop.parameters import CropParameters
+from ..crop.strategies import scored_tasks
 from ..grasping.grasp import Grasp
 from ..grasping.planner import MapOptions, QualityMap, Recommendation, quality_map
 from ..grasping.quality import ContactForces, contact_forces
@@ -51,7 +52,7 @@ from ..grasping.wrench_space import GraspWrenchSpace, grasp_wrench_space
 from ..robots.arm import ArmCheck, ArmFeasibility, arm_feasibility
 from ..robots.grippers import gripper_robot
 from ..robots.models import grasp_frame_from_contacts, load_robot
-from .scene_plan import ScenePlan, plan_strategy_in_scene, scene_tasks_of
+from .scene_plan import ScenePlan, plan_strategy_in_scene
 from .sensitivity import SensitivityOptions, flip_warnings, plan_sensitivity
 from .strategies import (
     PAPER_LOADS,
@@ -375,7 +376,7 @@ def plan_harvest(
     scene_result = None
     if arm and scene:  # the scene, its filters and the Monte Carlo
         try:
-            own = scene_tasks_of(ranked)  # the plan's scored tasks, at the pedicel as they are
+            own = scored_tasks(ranked)  # the plan's scored tasks, at the pedicel as they are
             scene_result = plan_strategy_in_scene(m, rec.strategy, p.scene, None, strategies, own)
         except Exception as exc:  # one section of the report; say why it is missing
             unavailable["scene"] = f"{type(exc).__name__}: {exc}"

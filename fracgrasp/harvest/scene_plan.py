@@ -26,7 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..core.config import work_size
-from ..crop.models import CropModels, StrategyTask
+from ..crop.models import CropModels
 from ..grasping.planner import QualityMap
 from ..robots.grippers import GripperSpec, gripper_robot
 from ..scene.collisions import (
@@ -51,7 +51,6 @@ __all__ = [
     "SceneRun",
     "plan_in_scene",
     "plan_strategy_in_scene",
-    "scene_tasks_of",
     "RULES",
 ]
 
@@ -231,8 +230,9 @@ def plan_strategy_in_scene(
     and the recommendation is its most successful survivor.  A strategy that has no task at the
     scene's failure point (it does not fail that section within Δ and Θ) or no survivor gives
     no recommendation, with the reason in :attr:`ScenePlan.note`.  ``tasks``: the plan's scored
-    tasks (name -> :class:`fracgrasp.crop.models.StrategyTask`, :func:`scene_tasks_of`), taken as
-    they are at a pedicel (:func:`fracgrasp.scene.failure_point.scene_failure`).
+    tasks (name -> :class:`fracgrasp.crop.models.StrategyTask`: :func:`fracgrasp.crop.strategies.scored_tasks`
+    of its ranked strategies), taken as they are at a pedicel
+    (:func:`fracgrasp.scene.failure_point.scene_failure`).
     """
     run = SceneRun() if run is None else run
     p = m.params
@@ -281,16 +281,6 @@ def plan_strategy_in_scene(
     robust = crop_sampling(m, plant, sampled).robust_map(u, mc)
     allowed = filt.ok if strategy is None else filt.ok[..., [names.index(strategy)]]
     return ScenePlan(plant, spec, failure, qm, filt, robust, robust.recommend(ok=allowed), strategy)
-
-
-def scene_tasks_of(scores) -> dict[str, StrategyTask]:
-    """The scored strategies of a plan (:class:`fracgrasp.harvest.strategies.StrategyScore`, e.g.
-    :attr:`fracgrasp.harvest.plan.HarvestPlan.strategies`) as the scene's tasks."""
-    return {
-        s.strategy: StrategyTask(np.asarray(s.wrench, dtype=float), s.components, s.feasible)
-        for s in scores
-        if s.scored
-    }
 
 
 def _check(p) -> CollisionCheck:

@@ -43,11 +43,11 @@ import numpy as np
 from ..core import paths
 from ..crop.models import CropModels
 from ..friction.anisotropic import AnisotropicFriction
-from ..friction.identification import fit_friction_table
+from ..friction.identification import fit_friction
 from ..grasping.edge_structure import SPAN_TOL, contact_edges, support_edges
 from ..grasping.engine import max_wrench_batch, support_reach
 from ..grasping.grasp import contact_pyramid, grasp_matrix
-from ..grasping.planner import AXIAL_COMPONENTS, Fruit, MapOptions, quality_map
+from ..grasping.planner import AXIAL_COMPONENTS, GraspSite, MapOptions, quality_map
 from ..grasping.quality import force_program, task_rows
 from ..grasping.robust_map import MapSamples, robust_quality_map
 from ..grasping.simplex import simplex_reach
@@ -139,21 +139,29 @@ class Uncertainty:
             object.__setattr__(self, "friction_samples", s)
 
     def draw(self, nominal_friction, n: int, seed: int) -> dict:
-        """``n`` seeded samples: ``friction`` (n, 3) and the factors ``radius``, ``strength``, ``size`` (n,)."""
+        """``n`` seeded samples: ``friction`` (n, 3) and the factors ``radius``, ``strength``, ``size`` (n,).
+
+        ``friction`` is ``friction_base`` (n, 3: the nominal M, or the drawn ``friction_samples``)
+        times ``friction_factor`` (n,: the common lognormal factor of ``friction_cv``, ones
+        without), so that a pyramid can be built once per base (:func:`_sample_geometry`).
+        """
         rng = np.random.default_rng(seed)
         if self.friction_samples is not None:
-            fr = self.friction_samples[rng.integers(0, len(self.friction_samples), n)]
+            base = self.friction_samples[rng.integers(0, len(self.friction_samples), n)]
+            factor = np.ones(n)
         else:
-            fr = np.outer(lognormal_factors(rng, self.friction_cv, n), nominal_friction)
+            base = np.tile(np.asarray(nominal_friction, dtype=float), (n, 1))
+            factor = lognormal_factors(rng, self.friction_cv, n)
         out = {
-            "friction": fr,
             "radius": lognormal_factors(rng, self.stem_radius_cv, n),
             "strength": lognormal_factors(rng, self.strength_cv, n),
             "size": lognormal_factors(rng, self.fruit_size_cv, n),
         }
         if self.friction_samples is not None and self.friction_cv > 0:
             # drawn last, so the other factors keep their stream whatever this CV
-            out["friction"] = fr * lognormal_factors(rng, self.friction_cv, n)[:, None]
+            factor = lognormal_factors(rng, self.friction_cv, n)
+        out["friction"] = base * factor[:, None]
+        out["friction_base"], out["friction_factor"] = base, factor
         return out
 
 
@@ -173,14 +181,20 @@ def friction_bootstrap(table, n: int = 200, seed: int = 0) -> np.ndarray:
     """Case-bootstrap samples of ``(mxx, mxy, myy)``: refit eq. (10) on resampled slide segments.
 
     ``table`` is :func:`fracgrasp.sliding_table` of the crop's rig logs; each sample
-    refits :func:`fracgrasp.fit_friction_table` on ``len(table)`` rows drawn with
-    replacement (a resample that misses a direction is drawn again).
+    refits eq. (10) as :func:`fracgrasp.fit_friction_table` does (:func:`fracgrasp.fit_friction`,
+    ``weighting='relative'``, its warnings silenced) on ``len(table)`` rows drawn with
+    replacement (a resample that misses a direction is drawn again); the columns are read once,
+    not a table built per refit.
     """
     import warnings
 
     rng = np.random.default_rng(seed)
     out: list[np.ndarray] = []
-    dirs = np.round(np.asarray(table["direction_deg"], float) % 180.0, 6)
+    deg = np.asarray(table["direction_deg"], float)
+    theta = np.radians(deg)
+    fn = np.asarray(table["normal_N"], float)
+    ft = np.asarray(table["tangential_N"], float)
+    dirs = np.round(deg % 180.0, 6)
     need = len(np.unique(dirs))
     while len(out) < n:
         idx = rng.integers(0, len(table), len(table))
@@ -188,7 +202,7 @@ def friction_bootstrap(table, n: int = 200, seed: int = 0) -> np.ndarray:
             continue
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            out.append(fit_friction_table(table.iloc[idx].reset_index(drop=True)).params)
+            out.append(fit_friction(theta[idx], fn[idx], ft[idx], weighting="relative").params)
     return np.array(out)
 
 
@@ -434,7 +448,8 @@ class _SampleGeometry:
 
     ``contacts`` (S, n_c, 2, 3), ``R`` (S, n_c, 3, 3) and ``t`` (S, n_c, 3) come from the
     sample's sites (:meth:`fracgrasp.GraspSite.placements`), ``gens`` (S, n_s, 3) from its
-    friction (:func:`fracgrasp.grasping.grasp.contact_pyramid`, as every Grasp builds them).
+    friction (:func:`fracgrasp.grasping.grasp.contact_pyramid` of its base M, as every Grasp
+    builds them, scaled by its factor: :func:`_sample_geometry`), ``models`` its friction.
     """
 
     contacts: np.ndarray
@@ -445,11 +460,24 @@ class _SampleGeometry:
     models: list
 
 
-def _sample_geometry(qmap, cand, site_builder, draws, live) -> _SampleGeometry:
+def _sample_geometry(qmap, cand, site_builder, draws, live) -> tuple[_SampleGeometry, list[bytes]]:
+    """Each live sample's contacts, placements and pyramid, and each pyramid's edge structure.
+
+    A sample's friction is its base M times a common factor ``c`` (:meth:`Uncertainty.draw`):
+    eq. (10)'s ``mu`` is linear in M and the conservative pyramid's LP homogeneous in its radii
+    (:func:`fracgrasp.friction.anisotropic.friction_pyramid` solves it once per shape of M), so
+    the pyramid of ``c M`` is that of M with its tangential rows times ``c`` (to round-off), and
+    a cone's edge structure is that of its linear image (``diag(c, c, 1)``).  Both are built
+    once per base M (:func:`fracgrasp.grasping.grasp.contact_pyramid`,
+    :func:`fracgrasp.grasping.edge_structure.contact_edges`) and scaled per sample.
+    Returns the geometry and each sample's edge-structure key.
+    """
     opts = _map_options(qmap)
     by_size: dict = {}
-    by_friction: dict = {}
-    contacts, R, t, gens, sites, models = [], [], [], [], [], []
+    by_base: dict = {}
+    bases = draws.get("friction_base", draws["friction"])
+    factors = draws.get("friction_factor", np.ones(len(bases)))
+    contacts, R, t, gens, sites, models, keys = [], [], [], [], [], [], []
     used = np.unique(cand[:, 0])
     for n in live:
         z = float(draws["size"][n])
@@ -458,21 +486,25 @@ def _sample_geometry(qmap, cand, site_builder, draws, live) -> _SampleGeometry:
             placed = {int(i): built[i].placements(qmap.azimuths_rad) for i in used}
             by_size[z] = built, placed
         built, placed = by_size[z]
-        fr = tuple(float(x) for x in draws["friction"][n])
-        if fr not in by_friction:
-            model = AnisotropicFriction(*fr)
-            g, _ = contact_pyramid(model, opts.n_sides, opts.conservative_cones)
-            by_friction[fr] = model, g
-        model, g = by_friction[fr]
+        base = tuple(float(x) for x in bases[n])
+        if base not in by_base:
+            g0, _ = contact_pyramid(
+                AnisotropicFriction(*base), opts.n_sides, opts.conservative_cones
+            )
+            by_base[base] = g0, contact_edges(g0.T).tobytes()
+        g0, key = by_base[base]
+        c = float(factors[n])
         contacts.append(np.array([built[i].contacts for i in cand[:, 0]]))
         R.append(np.array([placed[i][0][j] for i, j in cand[:, :2]]))
         t.append(np.array([placed[i][1][j] for i, j in cand[:, :2]]))
-        gens.append(g)
+        gens.append(g0 if c == 1.0 else g0 * np.array([c, c, 1.0]))
         sites.append(built)
-        models.append(model)
-    return _SampleGeometry(
+        models.append(AnisotropicFriction(*(float(x) for x in draws["friction"][n])))
+        keys.append(key)
+    geo = _SampleGeometry(
         np.array(contacts), np.array(R), np.array(t), np.array(gens), sites, models
     )
+    return geo, keys
 
 
 def _projected_sets(qmap, cand, geo: _SampleGeometry, rows, fmax: float):
@@ -499,7 +531,8 @@ def _need_batched(qmap, cand, site_builder, tasks, draws) -> np.ndarray:
     """``need`` (S, n_c, n_t): every sample and candidate in one ray shooting per edge structure.
 
     The same numbers as :func:`_need_by_groups` (the per-sample engine calls), to round-off:
-    each sample's pyramid is built by the same function from the same friction, each candidate's
+    each sample's pyramid is its base friction's, built by the same function, scaled by its factor
+    (:func:`_sample_geometry`: exact but for round-off, eq. 10 being linear in M), each candidate's
     projected set is ``f_max [q_i]x F_i g`` (eq. 15's moment rows at O of contact ``i`` at
     ``q_i``, frame ``F_i``) as :func:`fracgrasp.grasping.engine.max_wrench_batch` forms it, and its
     rules are kept: values at or below ``1e-9 max(1, max|W| f_max)`` are 0, and a flat set
@@ -523,7 +556,7 @@ def _need_batched(qmap, cand, site_builder, tasks, draws) -> np.ndarray:
     if not len(live) or not closed.any():
         return need
     cand = cand[closed]
-    geo = _sample_geometry(qmap, cand, site_builder, draws, live)
+    geo, keys = _sample_geometry(qmap, cand, site_builder, draws, live)
     # task directions (S', T, 6): an absent task borrows a present one (its answer is dropped)
     D = np.zeros((len(live), T, 6))
     for a, n in enumerate(live):
@@ -538,7 +571,6 @@ def _need_batched(qmap, cand, site_builder, tasks, draws) -> np.ndarray:
     block = unit[..., 3:] if rows[0] == 3 else unit[..., :3]
     dirs = np.einsum("scij,stj->scti", Rt, block) * metric  # (S', C', T, 3)
     pts, floor = _projected_sets(qmap, cand, geo, rows, fmax)
-    keys = [contact_edges(g.T).tobytes() for g in geo.gens]
     s = np.empty((len(live), len(cand), T))
     for key in dict.fromkeys(keys):
         idx = np.array([a for a, k in enumerate(keys) if k == key])
@@ -1067,8 +1099,6 @@ def crop_sampling(m: CropModels, scene, qmap) -> CropSampling:
     scene = scene_from_dict({"name": "isolated"}, m.fruit) if scene is None else scene
     fm = m.friction.model
     t = scene.target
-    n_stem = sum(s.part == "stem" for s in qmap.sites)
-    body = [s for s in qmap.sites if s.part == "body"]
     truss = scene.failure_point == "peduncle"
 
     def sites(size):
@@ -1076,8 +1106,15 @@ def crop_sampling(m: CropModels, scene, qmap) -> CropSampling:
             return qmap.sites
         if truss:
             return scaled_truss_sites(qmap.sites, scene, scaled_fruits(scene, size))
-        f = Fruit(t.body_radius * size, t.stem_radius, t.stem_length, body_polar=t.polar * size)
-        return f.sites(n_stem, len(body), body[-1].parameter if body else 0.0)
+        # the body scaled about its calyx: the pads' points E u / sqrt(u^T E u) scale with its
+        # semi-axes (the frames stay) and its centre drops (Fruit.body_center); the stem stays
+        centre = np.array([0.0, 0.0, -(t.stem_length + t.polar * size)])
+        return [
+            GraspSite(s.part, s.parameter, s.contacts * size, centre, s.frame)
+            if s.part == "body"
+            else s
+            for s in qmap.sites
+        ]
 
     comps = {n: qmap.components_of(n) for n in qmap.task_names}
     pulls = AXIAL_COMPONENTS in comps.values()
