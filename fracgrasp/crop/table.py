@@ -176,7 +176,7 @@ def _check_log(path: tuple[Path, ...], text: str, origin: str) -> tuple[str, ...
 
     files = tuple((p, hashlib.sha256(p.read_bytes()).hexdigest()) for p in path)
     try:
-        return _log_warnings(files)
+        return _log_warnings(files, (load_rig_logs, sliding_table, fit_friction_table))
     except (ValueError, KeyError) as exc:  # RigLogError is a ValueError naming file, column and row
         raise CropParameterError(
             "friction_log", text, f"friction_log {text!r} fails validation: {exc}", origin
@@ -184,12 +184,14 @@ def _check_log(path: tuple[Path, ...], text: str, origin: str) -> tuple[str, ...
 
 
 @functools.lru_cache(maxsize=32)
-def _log_warnings(files: tuple[tuple[Path, str], ...]) -> tuple[str, ...]:
+def _log_warnings(files: tuple[tuple[Path, str], ...], steps: tuple) -> tuple[str, ...]:
     """The loader's and the fit's warnings for these logs, each given with its content's digest:
-    the same unchanged logs are fitted once a process (every row and table check validates them)."""
+    the same unchanged logs are fitted once a process (every row and table check validates them).
+    ``steps`` (load, table, fit) are part of the key: a stand-in for one of them computes afresh."""
+    load, table, fit = steps
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        fit_friction_table(sliding_table(load_rig_logs([p for p, _ in files])))
+        fit(table(load([p for p, _ in files])))
     return tuple(dict.fromkeys(str(w.message) for w in caught))
 
 
