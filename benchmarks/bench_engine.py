@@ -28,7 +28,9 @@ Each ring map is 25 sites x 20 rolls x 20 azimuths; the engine computes it whole
 (the output says so).  Times are CPU time (``time.process_time``, all threads), so that
 another process on the shared cores slows neither side of a ratio.  Answers are compared on every candidate the baseline solved, and the
 engine runs twice, with its compiled loops (numba, :mod:`fracgrasp.grasping.kernels`) and
-without (``FRACGRASP_NUMBA=0``, the pure numpy path), whose answers are compared too.
+without (``FRACGRASP_NUMBA=0``, the pure numpy path), whose answers are compared too (to 1e-9
+relative; on the simplex cases the two paths run different simplexes: the compiled tableau,
+and numpy's bounded-variable simplex wherever the limits are per-contact normal forces).
 
     OMP_NUM_THREADS=1 .venv/bin/python benchmarks/bench_engine.py
 """
@@ -225,11 +227,12 @@ def main(argv=None) -> None:
         f"{'fallbacks':>9}"
     )
     print(head)
-    worst, rows = 0.0, []
+    worst, worst_paths, rows = 0.0, 0.0, []
     for name in args.cases.split(","):
         r = run_case(name.strip(), args.repeat, args.lp_subset)
         rows.append(r)
         worst = max(worst, r["rel"], r["paths_rel"])
+        worst_paths = max(worst_paths, r["paths_rel"])
         print(
             f"{r['name']:<16} {r['method']:<8} {r['t_fast']:9.3f} {r['method_numpy']:<9} "
             f"{r['t_numpy']:8.3f} {r['t_lp_full']:8.1f} {r['ratio']:5.0f}x {r['ratio_numpy']:7.0f}x "
@@ -246,8 +249,13 @@ def main(argv=None) -> None:
         f"of each case, scaled to all; engine times best of {args.repeat}; CPU seconds"
     )
     print(f"load average after: {os.getloadavg()[0]:.2f} (1 min)")
-    ok = worst <= 1e-6
-    print("answers agree to 1e-6 relative" if ok else "ANSWERS DIFFER beyond 1e-6")
+    print(f"largest relative difference between the numba and numpy paths: {worst_paths:.1e}")
+    ok = worst <= 1e-6 and worst_paths <= 1e-9
+    print(
+        "answers agree to 1e-6 relative (the paths to 1e-9)"
+        if ok
+        else "ANSWERS DIFFER beyond 1e-6 (HiGHS) or 1e-9 (paths)"
+    )
     if not ok:
         raise SystemExit(1)
 
