@@ -21,6 +21,12 @@ Parallel runs go through Dask's distributed scheduler (a ``LocalCluster`` by
 default, or an existing cluster given by its address; the output folder must
 then be visible to the workers), or through a local process pool.  Each job
 is a plain function call, :func:`execute_job`, so both give the same files.
+A worker runs its reports one after another in one kernel that it keeps
+(:class:`fracgrasp.reports.notebooks.WarmKernel`: the kernel's start, the
+template's imports and the package's first calls are paid once per worker, not
+once per crop), each from a clean state, with the same report as a fresh
+kernel gives; a report that fails leaves its kernel behind, and the next one
+gets a fresh kernel.
 Papermill and the HTML export live in :mod:`fracgrasp.reports.notebooks`, the index
 in :mod:`fracgrasp.reports.index`, the sweep plot in :mod:`fracgrasp.reports.plots`.
 """
@@ -434,7 +440,9 @@ def execute_job(
     job is redone next time.  A report whose folder cannot be written (a
     permission, a full disk, a file where the folder should be) is a failed
     result naming the folder and the cause.  ``runner`` executes the template
-    (default :func:`fracgrasp.reports.notebooks.run_notebook`; the same signature).
+    (default :func:`fracgrasp.reports.notebooks.run_in_warm_kernel`, a kernel this process
+    keeps for its next report; :func:`fracgrasp.reports.notebooks.run_notebook`, a fresh
+    kernel per report, has the same signature and gives the same report).
     """
     out_dir = Path(out_dir)
     folder = out_dir / job.slug
@@ -453,7 +461,7 @@ def execute_job(
         for stale in ("run.json", "summary.json", f"{job.slug}.html"):
             (folder / stale).unlink(missing_ok=True)
         error, report, summary = _run_report(
-            job, out_dir, folder, Path(template), runner or notebooks.run_notebook
+            job, out_dir, folder, Path(template), runner or notebooks.run_in_warm_kernel
         )
         names = (f"{job.slug}.ipynb", f"{job.slug}.html", "summary.json")
         outputs = {n: _file_record(folder / n) for n in names if (folder / n).is_file()}
@@ -567,8 +575,11 @@ def _stop_children(before: set[tuple[int, float]], grace: float = 1.0) -> None:
 
 
 def _run_serial(calls, on_done):
-    for i, args in enumerate(calls):
-        on_done(i, execute_job(*args))
+    try:
+        for i, args in enumerate(calls):
+            on_done(i, execute_job(*args))
+    finally:  # the kernel kept for the next report: this batch has none left
+        notebooks.close_warm_kernels()
 
 
 def _settle(fut):
@@ -676,6 +687,9 @@ def _close_dask(client, cluster, futures, interrupted: bool) -> None:
     with contextlib.suppress(Exception):
         if interrupted and futures:
             client.cancel(futures, force=True)  # queued reports never start
+    if not interrupted:  # the workers' kernels kept for a next report (a remote cluster's too)
+        with contextlib.suppress(Exception):
+            client.run(notebooks.close_warm_kernels)
     with contextlib.suppress(Exception):
         client.close(timeout=wait)
     if cluster is not None:
@@ -768,7 +782,9 @@ class BatchOptions:
     connect_timeout : float
         Seconds to wait for ``scheduler`` before giving up.
     runner : callable, optional
-        Executes the template (default :func:`fracgrasp.reports.notebooks.run_notebook`).
+        Executes the template (default :func:`fracgrasp.reports.notebooks.run_in_warm_kernel`:
+        each worker keeps one kernel for report after report; ``run_notebook`` starts a fresh
+        kernel for each).
     title : str
         The index page's title.
     plot : callable, optional

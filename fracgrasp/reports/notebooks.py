@@ -10,22 +10,40 @@ its stages and writes its summary with :func:`report_stage` and
 
 from __future__ import annotations
 
+import ast
+import asyncio
+import atexit
 import contextlib
+import functools
+import gc
 import html
 import json
 import math
 import os
+import queue
 import re
 import sys
+import threading
 import time
+import warnings
 from collections.abc import Mapping
 from pathlib import Path
+from typing import Any
 
 from ..core import paths
 
 __all__ = [
     "numbered_notebooks",
     "run_notebook",
+    "run_in_warm_kernel",
+    "WarmKernel",
+    "WarmKernelError",
+    "WARM_KERNEL_RUNS",
+    "close_warm_kernels",
+    "quiet_kernel_manager",
+    "save_kernel_state",
+    "restore_kernel_state",
+    "template_imports",
     "HEADLESS_PARAMETERS",
     "live_widgets",
     "KERNEL_START_FAILURE",
@@ -76,9 +94,7 @@ def run_notebook(
 
     output = Path(output)
     output.parent.mkdir(parents=True, exist_ok=True)
-    declared = _declared_parameters(notebook)
-    given = {k: v for k, v in HEADLESS_PARAMETERS.items() if k in declared}
-    given.update(parameters or {})
+    given = _given_parameters(notebook, parameters)
     starts = 0
     while True:
         try:
@@ -91,6 +107,7 @@ def run_notebook(
                 progress_bar=progress,
                 execution_timeout=timeout,
                 extra_arguments=list(KERNEL_ARGUMENTS),
+                kernel_manager_class=quiet_kernel_manager(),
             )
             return output
         except RuntimeError as exc:  # no cell ran: always safe to start another kernel
@@ -98,6 +115,14 @@ def run_notebook(
                 raise
             starts += 1
             print(f"{Path(notebook).name}: its kernel did not start ({exc}); starting another")
+
+
+def _given_parameters(notebook: Path, parameters: Mapping[str, object] | None) -> dict:
+    """``parameters`` over :data:`HEADLESS_PARAMETERS` (those the notebook declares)."""
+    declared = _declared_parameters(notebook)
+    given = {k: v for k, v in HEADLESS_PARAMETERS.items() if k in declared}
+    given.update(parameters or {})
+    return given
 
 
 HEADLESS_PARAMETERS: Mapping[str, object] = {"interactive": False}
@@ -173,10 +198,10 @@ and listens on localhost), which in a batch is one identical warning per
 report.  Only the kernel application's own log is raised to ERROR: an error in
 a report cell still fails the run (papermill raises it, and the executed
 notebook and ``run.json`` hold it), and kernel errors are still printed.
-IPC sockets would avoid the warning too, but make a known shutdown race more
-frequent: jupyter_client interrupts every kernel before shutting it down, and a
-kernel still in its last handler logs "KeyboardInterrupt caught in kernel"
-(harmless, and now and then seen on a loaded machine over TCP as well).
+(jupyter_client's own manager interrupts a kernel before shutting it down, and a
+kernel still in its last handler then logged "KeyboardInterrupt caught in
+kernel." at ERROR; :func:`quiet_kernel_manager` shuts kernels down without the
+interrupt.)
 """
 
 
@@ -313,6 +338,484 @@ def failure_in_words(exc: BaseException) -> str:
     if message and source:
         return f"{text}: {message} (at: {source})"
     return f"{text}: {message or source or 'no message'}"
+
+
+# -- kernels -------------------------------------------------------------------
+
+
+@functools.cache
+def quiet_kernel_manager() -> type:
+    """jupyter_client's ``AsyncKernelManager``, except that it shuts a kernel down without SIGINT.
+
+    jupyter_client interrupts a kernel before every shutdown request (to stop a cell that still
+    runs).  An idle ipykernel ignores SIGINT, but one still inside a message handler (it has sent
+    its reply to the last request and not yet put back its SIG_IGN, ipykernel's
+    ``post_handler_hook``) takes it as a ``KeyboardInterrupt`` and logs ``[IPKernelApp] ERROR |
+    KeyboardInterrupt caught in kernel.``: seen now and then as a notebook of ``make reproduce``
+    or a batch report ends on a loaded machine.  Papermill shuts a kernel down after its last
+    reply, so this manager only asks it to stop over the control channel, waits
+    ``shutdown_wait_time`` (5 s) and then terminates and kills it as jupyter_client does; a
+    kernel stuck in a cell (over its time limit) is thus ended by SIGTERM and SIGKILL.  It
+    also keeps the clients it hands out (``handed_out``), so that :class:`WarmKernel` closes
+    those of a notebook run while the kernel stays.
+    """
+    from jupyter_client.manager import AsyncKernelManager
+
+    class QuietShutdownKernelManager(AsyncKernelManager):
+        def __init__(self, **kwargs):
+            super().__init__(**kwargs)
+            self.handed_out: list = []
+
+        def client(self, **kwargs):
+            kc = super().client(**kwargs)
+            self.handed_out.append(kc)
+            return kc
+
+        async def shutdown_kernel(  # type: ignore[override]
+            self, now: bool = False, restart: bool = False
+        ) -> None:
+            if not self.owns_kernel:
+                return
+            self.shutting_down = True
+            self.stop_restarter()
+            if self.has_kernel and not now:
+                await self.request_shutdown(restart=restart)
+            if self.has_kernel:
+                await self.finish_shutdown(waittime=0.0 if now else None, restart=restart)
+            await self.cleanup_resources(restart=restart)
+
+    return QuietShutdownKernelManager
+
+
+WARM_KERNEL_RUNS = 25
+"""Notebooks one :class:`WarmKernel` runs before a fresh kernel replaces it (what a long batch
+can leave behind in one process stays bounded)."""
+
+_KERNEL_STATE: dict[str, Any] = {}
+
+
+def save_kernel_state() -> None:
+    """Inside a warm kernel, once its imports are done: remember what a notebook may change.
+
+    :class:`WarmKernel` calls this after the kernel has imported the template's modules;
+    :func:`restore_kernel_state` puts it back before every notebook: the working folder,
+    the environment, ``sys.path``, the warning filters, IPython's traceback mode,
+    matplotlib's rcParams and numpy's error and print options.
+    """
+    import copy
+
+    from IPython import get_ipython
+
+    shell = get_ipython()
+    state: dict[str, Any] = {
+        "cwd": os.getcwd(),
+        "environ": dict(os.environ),
+        "path": list(sys.path),
+        "filters": list(warnings.filters),
+        "xmode": shell.InteractiveTB.mode if shell is not None else None,
+    }
+    if "matplotlib" in sys.modules:
+        import matplotlib
+
+        state["rc"] = copy.deepcopy(
+            {k: v for k, v in matplotlib.rcParams.items() if k != "backend"}
+        )
+    if "numpy" in sys.modules:
+        import numpy as np
+
+        state["numpy_err"], state["numpy_print"] = np.geterr(), np.get_printoptions()
+    _KERNEL_STATE.clear()
+    _KERNEL_STATE.update(state)
+
+
+def restore_kernel_state() -> None:
+    """Inside a warm kernel, before a notebook: the state :func:`save_kernel_state` saw, a new session.
+
+    IPython's namespace, output cache and history are emptied and its execution count starts
+    at 1 again (``InteractiveShell.reset(new_session=True)``), every figure is closed, and each
+    item :func:`save_kernel_state` remembered is put back.  ``warnings.resetwarnings`` also
+    makes Python forget which warnings it has shown once (each module's registry), so a
+    notebook shows the same warnings as in a fresh kernel.  Imported modules stay imported.
+    """
+    import copy
+
+    from IPython import get_ipython
+
+    state = _KERNEL_STATE
+    if not state:
+        raise RuntimeError("restore_kernel_state() before save_kernel_state() in this kernel")
+    shell = get_ipython()
+    if shell is not None:
+        shell.reset(new_session=True)
+        if state["xmode"]:
+            shell.InteractiveTB.set_mode(state["xmode"])
+    if "matplotlib.pyplot" in sys.modules:
+        import matplotlib.pyplot as plt
+
+        plt.close("all")
+    if "rc" in state:
+        import matplotlib
+
+        matplotlib.rcParams.update(copy.deepcopy(state["rc"]))
+    warnings.resetwarnings()
+    warnings.filters[:] = state["filters"]  # type: ignore[index]
+    once = getattr(warnings, "onceregistry", None)
+    if isinstance(once, dict):
+        once.clear()
+    if "numpy_err" in state:
+        import numpy as np
+
+        np.seterr(**state["numpy_err"])
+        np.set_printoptions(**state["numpy_print"])
+    os.chdir(str(state["cwd"]))
+    environ: dict = state["environ"]
+    for name in set(os.environ) - set(environ):
+        del os.environ[name]
+    for name, value in environ.items():
+        if os.environ.get(name) != value:
+            os.environ[name] = value
+    sys.path[:] = state["path"]
+    gc.collect()
+
+
+def template_imports(notebook: Path) -> str:
+    """The import statements at the top level of the notebook's code cells, one a line, in order.
+
+    A :class:`WarmKernel` runs them before it saves its state (:func:`save_kernel_state`), so
+    that the state it puts back before each notebook is the one after those imports.
+    """
+    import nbformat
+
+    nb = nbformat.read(str(notebook), as_version=4)
+    lines: dict[str, None] = {}
+    for cell in nb.cells:
+        if cell.cell_type != "code":
+            continue
+        try:
+            tree = ast.parse(cell.source)
+        except SyntaxError:  # IPython syntax (magics): not Python
+            continue
+        for node in tree.body:
+            if isinstance(node, ast.Import | ast.ImportFrom):
+                lines[ast.unparse(node)] = None
+    return "\n".join(lines)
+
+
+_KERNEL_MODULE = "fracgrasp_warm_kernel"
+"""The module a warm kernel holds :func:`save_kernel_state` and :func:`restore_kernel_state` in."""
+
+_RESTORE = f"__import__('sys').modules[{_KERNEL_MODULE!r}].restore_kernel_state()"
+
+
+def _kernel_functions() -> str:
+    """Code that gives a kernel :func:`save_kernel_state` and :func:`restore_kernel_state`.
+
+    Their source, run in a module of their own: preparing a kernel imports nothing that the
+    template does not (importing ``fracgrasp`` would import numpy, scipy and their warning
+    filters into a kernel whose notebook never asked for them).
+    """
+    import inspect
+
+    source = "\n".join(
+        [
+            "import gc, os, sys, warnings",
+            "_KERNEL_STATE = {}",
+            inspect.getsource(save_kernel_state),
+            inspect.getsource(restore_kernel_state),
+        ]
+    )
+    return "\n".join(
+        [
+            "import sys as _sys, types as _types",
+            f"_module = _types.ModuleType({_KERNEL_MODULE!r})",
+            f"exec({source!r}, _module.__dict__)",
+            "_sys.modules[_module.__name__] = _module",
+            "_module.save_kernel_state()",
+        ]
+    )
+
+
+class WarmKernelError(RuntimeError):
+    """A warm kernel could not be started or prepared: the notebook runs in a fresh kernel instead.
+
+    ``lasting``: the template itself is the reason (its imports print or fail), so this process
+    runs it in fresh kernels from then on; else only this kernel's start failed.
+    """
+
+    def __init__(self, message: str, lasting: bool = True):
+        super().__init__(message)
+        self.lasting = lasting
+
+
+class WarmKernel:
+    """One IPython kernel that runs a template notebook again and again, each run as in a fresh kernel.
+
+    A batch runs the same report template once per crop.  In a fresh kernel each run pays for
+    the kernel's start, the template's imports and every first call (numba's cached loops,
+    fonts, robot models): about 5 s of CPU of a crop report here, more than the figures and
+    the HTML together.  A warm kernel pays for them once: it is started with the options of
+    :func:`run_notebook` (:data:`KERNEL_ARGUMENTS`, working folder
+    :data:`fracgrasp.core.paths.NOTEBOOKS`), imports the template's modules
+    (:func:`template_imports`) and saves its state (:func:`save_kernel_state`); before each
+    run it puts that state back (:func:`restore_kernel_state`: an empty namespace, execution
+    count 1, the same warning filters, figures, rcParams, folder and environment), and
+    papermill runs the notebook in it as usual.
+
+    The kernel is dropped, and the next run gets a fresh one, after any run that raised (a
+    failed cell, a cell over its time limit, a dead kernel), after :data:`WARM_KERNEL_RUNS`
+    runs, and when the template changes.  All work with the kernel happens in one thread of
+    its own with its own asyncio loop, so any thread may call :meth:`run`.
+    """
+
+    def __init__(self, template: Path) -> None:
+        self.key = _template_key(template)
+        self.km = None
+        self.runs = 0
+        self.busy = False
+        self._calls: queue.SimpleQueue = queue.SimpleQueue()
+        self._thread = threading.Thread(
+            target=self._serve, name="fracgrasp-warm-kernel", daemon=True
+        )
+        self._thread.start()
+
+    # the kernel's thread
+
+    def _serve(self) -> None:
+        asyncio.set_event_loop(asyncio.new_event_loop())
+        while True:
+            fn, box, done = self._calls.get()
+            if fn is None:
+                done.set()
+                return
+            try:
+                box["value"] = fn()
+            except BaseException as exc:  # handed to the caller
+                box["error"] = exc
+            done.set()
+
+    def _call(self, fn, wait: float | None = None):
+        box: dict[str, object] = {}
+        done = threading.Event()
+        self._calls.put((fn, box, done))
+        if not done.wait(wait):
+            raise TimeoutError(f"the warm kernel's thread did not answer within {wait} s")
+        if "error" in box:
+            raise box["error"]  # type: ignore[misc]
+        return box.get("value")
+
+    def _execute(self, code: str, timeout: float = 120.0) -> list:
+        """Run ``code`` in the kernel without a history entry; its outputs (iopub messages)."""
+        from jupyter_core.utils import run_sync
+
+        outputs: list = []
+
+        def keep(msg) -> None:
+            if msg["msg_type"] in ("stream", "display_data", "execute_result", "error"):
+                outputs.append(msg)
+
+        kc = self.km.client()  # type: ignore[attr-defined]
+        kc.start_channels()
+        try:
+            reply = run_sync(kc.execute_interactive)(
+                code, store_history=False, timeout=timeout, output_hook=keep
+            )
+        finally:
+            kc.stop_channels()
+            self.km.handed_out.remove(kc)  # type: ignore[attr-defined]
+        content = reply["content"]
+        if content.get("status") != "ok":
+            raise WarmKernelError(f"{content.get('ename')}: {content.get('evalue')}")
+        return outputs
+
+    def _start(self, template: Path) -> None:
+        from jupyter_core.utils import run_sync
+
+        km = quiet_kernel_manager()(kernel_name="python3")
+        run_sync(km.start_kernel)(
+            extra_arguments=[*KERNEL_ARGUMENTS, "--HistoryManager.hist_file=:memory:"],
+            cwd=str(paths.NOTEBOOKS),
+        )
+        self.km = km
+        kc = km.client()
+        kc.start_channels()
+        try:
+            run_sync(kc.wait_for_ready)(timeout=60)
+        finally:
+            kc.stop_channels()
+            km.handed_out.remove(kc)
+        shown = self._execute(template_imports(template) + "\n" + _kernel_functions(), 600.0)
+        if shown:  # a fresh kernel would show this in the notebook: run it in one
+            raise WarmKernelError(f"the template's imports print {len(shown)} output(s)")
+
+    def _alive(self) -> bool:
+        from jupyter_core.utils import run_sync
+
+        return self.km is not None and bool(run_sync(self.km.is_alive)())
+
+    def _run_here(self, notebook: Path, output: Path, parameters: dict, timeout) -> Path:
+        import papermill as pm
+
+        try:  # no cell of the notebook has run yet: on a failure a fresh kernel runs it
+            if not self._alive():
+                self._shutdown_here()
+                self._start(notebook)
+        except WarmKernelError:
+            raise
+        except Exception as exc:
+            raise WarmKernelError(f"the kernel did not start ({exc})", lasting=False) from exc
+        try:
+            self._execute(_RESTORE)
+        except Exception as exc:
+            raise WarmKernelError(f"the kernel was not put back ({exc})", lasting=False) from exc
+        km = self.km
+        before = len(km.handed_out)  # type: ignore[attr-defined]
+        try:
+            pm.execute_notebook(
+                str(notebook),
+                str(output),
+                parameters=parameters,
+                kernel_name="python3",
+                progress_bar=False,
+                execution_timeout=timeout,
+                km=km,
+            )
+        finally:  # papermill leaves a client it did not start the kernel for open
+            for kc in km.handed_out[before:]:  # type: ignore[attr-defined]
+                kc.stop_channels()
+            del km.handed_out[before:]  # type: ignore[attr-defined]
+        self.runs += 1
+        return output
+
+    def _shutdown_here(self) -> None:
+        from jupyter_core.utils import run_sync
+
+        km, self.km = self.km, None
+        if km is not None:
+            with contextlib.suppress(Exception):
+                run_sync(km.shutdown_kernel)()
+
+    # any thread
+
+    def run(self, notebook: Path, output: Path, parameters: dict, timeout=None) -> Path:
+        """Run ``notebook`` into ``output`` with papermill in this kernel (see the class)."""
+        self.busy = True
+        try:
+            return self._call(lambda: self._run_here(notebook, output, parameters, timeout))
+        finally:
+            self.busy = False
+
+    def kill(self) -> None:
+        """End the kernel's process now, from any thread (also while a run waits on it)."""
+        km = self.km
+        process = getattr(getattr(km, "provisioner", None), "process", None)
+        if process is not None:
+            with contextlib.suppress(OSError):
+                process.kill()
+
+    def close(self, wait: float = 15.0) -> None:
+        """Shut the kernel down (killed when busy or not down within ``wait`` s) and end its thread."""
+        if self.busy:
+            self.kill()
+            return
+        try:
+            self._call(self._shutdown_here, wait)
+            self._call(None, wait)
+        except TimeoutError:
+            self.kill()
+
+
+def _template_key(template: Path) -> tuple[str, str]:
+    import hashlib
+
+    path = Path(template).resolve()
+    return str(path), hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+_WARM: list[WarmKernel] = []  # this process's warm kernels
+_IDLE: list[WarmKernel] = []  # those waiting for a run
+_COLD: set[tuple[str, str]] = set()  # templates whose imports print: fresh kernels for them
+_WARM_LOCK = threading.Lock()
+
+
+def run_in_warm_kernel(
+    notebook: Path,
+    output: Path,
+    parameters: Mapping[str, object] | None = None,
+    *,
+    timeout: float | None = None,
+) -> Path:
+    """:func:`run_notebook`, in a :class:`WarmKernel` of this process that the next run reuses.
+
+    The same parameters, executed notebook and errors as :func:`run_notebook`.  Runs at once
+    (from several threads) each get a kernel of their own; a kernel is dropped after any run
+    that raised.  A template whose imports print something, or whose kernel cannot be
+    prepared, runs in a fresh kernel (:func:`run_notebook`).  :func:`close_warm_kernels`
+    ends them all (also done when the process exits).
+    """
+    output = Path(output)
+    output.parent.mkdir(parents=True, exist_ok=True)
+    given = _given_parameters(notebook, parameters)
+    key = _template_key(notebook)
+    if key in _COLD:
+        return run_notebook(notebook, output, given, timeout=timeout)
+    kernel = _take_kernel(key, notebook)
+    try:
+        result = kernel.run(notebook, output, given, timeout)
+    except WarmKernelError as exc:
+        _drop(kernel)
+        if exc.lasting:
+            _COLD.add(key)
+        return run_notebook(notebook, output, given, timeout=timeout)
+    except BaseException:
+        _drop(kernel)
+        raise
+    with _WARM_LOCK:
+        if kernel.runs >= WARM_KERNEL_RUNS:
+            _WARM.remove(kernel)
+            kernel_done = kernel
+        else:
+            _IDLE.append(kernel)
+            kernel_done = None
+    if kernel_done is not None:
+        kernel_done.close()
+    return result
+
+
+def _take_kernel(key, template: Path) -> WarmKernel:
+    with _WARM_LOCK:
+        for kernel in _IDLE:
+            if kernel.key == key:
+                _IDLE.remove(kernel)
+                return kernel
+        stale = [k for k in _IDLE if k.key != key]
+        for kernel in stale:
+            _IDLE.remove(kernel)
+            _WARM.remove(kernel)
+        kernel = WarmKernel(template)
+        _WARM.append(kernel)
+    for old in stale:
+        old.close()
+    return kernel
+
+
+def _drop(kernel: WarmKernel) -> None:
+    with _WARM_LOCK:
+        if kernel in _WARM:
+            _WARM.remove(kernel)
+    kernel.close()
+
+
+def close_warm_kernels() -> None:
+    """Shut down this process's warm kernels (a busy one is killed); the next run starts one."""
+    with _WARM_LOCK:
+        kernels = list(_WARM)
+        _WARM.clear()
+        _IDLE.clear()
+    for kernel in kernels:
+        kernel.close()
+
+
+atexit.register(close_warm_kernels)  # a process that exits leaves no kernel of its own behind
 
 
 # -- files ---------------------------------------------------------------------
