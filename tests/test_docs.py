@@ -149,27 +149,34 @@ _PAGE_CHECK = """async () => {
 
 
 @pytest.fixture(scope="module")
-def rendered(site):
-    """Every page loaded in headless Chromium: what it typeset, loaded and fetched."""
-    results, external, errors = {}, [], []
+def browser():
+    """One headless Chromium for the module's page checks (its start costs more than a page)."""
     with sync_playwright() as p:
         browser = chromium.launch(p)
         try:
-            page = browser.new_page()
-            page.on("pageerror", lambda exc: errors.append(f"{page.url}: {exc}"))
-            page.on(
-                "request",
-                lambda r: (
-                    None
-                    if r.url.startswith(("file:", "data:", "blob:"))
-                    else external.append(r.url)
-                ),
-            )
-            for path in _pages(site):
-                page.goto(path.as_uri(), wait_until="load")
-                results[path.relative_to(site).as_posix()] = page.evaluate(_PAGE_CHECK)
+            yield browser
         finally:
             browser.close()
+
+
+@pytest.fixture(scope="module")
+def rendered(site, browser):
+    """Every page loaded in headless Chromium: what it typeset, loaded and fetched."""
+    results, external, errors = {}, [], []
+    page = browser.new_page()
+    try:
+        page.on("pageerror", lambda exc: errors.append(f"{page.url}: {exc}"))
+        page.on(
+            "request",
+            lambda r: (
+                None if r.url.startswith(("file:", "data:", "blob:")) else external.append(r.url)
+            ),
+        )
+        for path in _pages(site):
+            page.goto(path.as_uri(), wait_until="load")
+            results[path.relative_to(site).as_posix()] = page.evaluate(_PAGE_CHECK)
+    finally:
+        page.close()
     return results, external, errors
 
 
@@ -207,21 +214,19 @@ def test_every_image_loads(rendered):
             assert r["images"], f"{name}: a paper-figure page without a figure"
 
 
-def test_raw_tex_detector_catches_untypeset_maths(site, tmp_path):
+def test_raw_tex_detector_catches_untypeset_maths(browser, tmp_path):
     """The page check itself: a page whose maths MathJax never saw must be reported."""
     page_file = tmp_path / "raw.html"
     page_file.write_text(
         '<html><body><main><p>Q is <span class="math">\\(w_y\\)</span> and $M_b$ here.</p>'
         '<img src="missing.png"></main></body></html>'
     )
-    with sync_playwright() as p:
-        browser = chromium.launch(p)
-        try:
-            page = browser.new_page()
-            page.goto(page_file.as_uri(), wait_until="load")
-            r = page.evaluate(_PAGE_CHECK)
-        finally:
-            browser.close()
+    page = browser.new_page()
+    try:
+        page.goto(page_file.as_uri(), wait_until="load")
+        r = page.evaluate(_PAGE_CHECK)
+    finally:
+        page.close()
     assert r["untypeset"] == ["\\(w_y\\)"]
     assert r["raw"] and re.search(r"M_b", " ".join(r["raw"]))
     assert r["images"] == [{"src": "missing.png", "w": 0}]

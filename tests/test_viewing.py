@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -31,59 +33,84 @@ def test_meshcat_server_stops_on_error():
     assert proc.poll() is not None
 
 
-def _scene(lwr, tmp_path, with_robot: bool, animate: bool = False):
+@pytest.fixture(scope="module")
+def scenes(lwr, tmp_path_factory) -> dict[str, Path]:
+    """The empty scene, the robot scene and the same animated, in turn from one meshcat server.
+
+    The empty scene is the session with only its camera set, exported before anything is added.
+    """
+    out = tmp_path_factory.mktemp("scenes")
+    files = {}
     with viewing.meshcat_session() as vis:
         viewing.set_camera(vis, [1.4, -1.2, 1.0])
-        if with_robot:
-            q = robots.neutral_configuration(lwr, 0.01, ready=True)
-            origin = pin.SE3(np.eye(3), np.array([0.7, 0.0, 0.3]))
-            scene = viewing.setup_scene(
-                vis,
-                lwr,
-                q,
-                origin,
-                {"kind": "beam", "length": 0.1, "radius": 0.003},
-                viewing.SceneOverlay(
-                    contact_forces=np.array([[-10.0, 0, 0], [10.0, 0, 0]]),
-                    force_scale=0.01,
-                    quality_points=np.array([[0.003, 0.0, 0.002], [-0.003, 0.0, 0.004]]),
-                    quality_values=np.array([0.2, 1.0]),
-                ),
-            )
-            assert set(scene.object_nodes) == {"object/beam"}
-            if animate:
-                qs = [q + np.r_[np.full(7, a), 0, 0] for a in np.linspace(0, 0.3, 4)]
-                viewing.animate_failure(
-                    scene, qs, np.linspace(0, 0.2, 4), np.array([0.0, 1.0, 0.0]), origin
-                )
-        path = viewing.export_html(vis, tmp_path / ("robot.html" if with_robot else "empty.html"))
-    return path
+        files["empty"] = viewing.export_html(vis, out / "empty.html")
+        q = robots.neutral_configuration(lwr, 0.01, ready=True)
+        origin = pin.SE3(np.eye(3), np.array([0.7, 0.0, 0.3]))
+        scene = viewing.setup_scene(
+            vis,
+            lwr,
+            q,
+            origin,
+            {"kind": "beam", "length": 0.1, "radius": 0.003},
+            viewing.SceneOverlay(
+                contact_forces=np.array([[-10.0, 0, 0], [10.0, 0, 0]]),
+                force_scale=0.01,
+                quality_points=np.array([[0.003, 0.0, 0.002], [-0.003, 0.0, 0.004]]),
+                quality_values=np.array([0.2, 1.0]),
+            ),
+        )
+        assert set(scene.object_nodes) == {"object/beam"}
+        files["robot"] = viewing.export_html(vis, out / "robot.html")
+        qs = [q + np.r_[np.full(7, a), 0, 0] for a in np.linspace(0, 0.3, 4)]
+        viewing.animate_failure(
+            scene, qs, np.linspace(0, 0.2, 4), np.array([0.0, 1.0, 0.0]), origin
+        )
+        files["animated"] = viewing.export_html(vis, out / "animated.html")
+    return files
 
 
-def test_static_html_is_standalone(lwr, tmp_path):
-    html = _scene(lwr, tmp_path, with_robot=True, animate=True).read_text()
+def test_static_html_is_standalone(scenes):
+    html = scenes["animated"].read_text()
     assert "MeshCat.Viewer" in html and "<script>" in html
     # three.js is inlined, nothing is fetched from the server or the web.
     assert "127.0.0.1" not in html and "http://" not in html.split("<script>")[0]
     assert "set_animation" in html
 
 
+def _side_by_side(left: Path, right: Path, path: Path, size: tuple[int, int]) -> Path:
+    """A page showing ``left`` and ``right`` in two frames of ``size`` px, side by side."""
+    w, h = size
+    frame = "position:absolute;top:0;border:0;width:{w}px;height:{h}px;left:{x}px"
+    frames = "".join(
+        f'<iframe src="{page.as_uri()}" style="{frame.format(w=w, h=h, x=x)}"></iframe>'
+        for page, x in ((left, 0), (right, w))
+    )
+    path.write_text(f'<html><body style="margin:0;overflow:hidden">{frames}</body></html>')
+    return path
+
+
 @pytest.mark.browser
-def test_chromium_draws_the_robot(lwr, tmp_path):
+def test_chromium_draws_the_robot(scenes, tmp_path):
     try:
         viewing.find_chromium()
     except FileNotFoundError as err:  # fail loudly: this test must not be skipped silently
         pytest.fail(str(err))
-    robot_png = viewing.screenshot_html(
-        _scene(lwr, tmp_path, True), tmp_path / "robot.png", size=(640, 480)
-    )
-    empty_png = viewing.screenshot_html(
-        _scene(lwr, tmp_path, False), tmp_path / "empty.png", size=(640, 480)
-    )
+    from PIL import Image
+
+    # one Chromium draws both scenes (each WebGL in its own frame), then the shot is cut in two
+    size = (640, 480)
+    pair = _side_by_side(scenes["robot"], scenes["empty"], tmp_path / "pair.html", size)
+    pair_png = viewing.screenshot_html(pair, tmp_path / "pair.png", size=(2 * size[0], size[1]))
+    with Image.open(pair_png) as shot:
+        assert shot.size == (2 * size[0], size[1])
+        shot.crop((0, 0, *size)).save(tmp_path / "robot.png")
+        shot.crop((size[0], 0, 2 * size[0], size[1])).save(tmp_path / "empty.png")
+    robot_png, empty_png = tmp_path / "robot.png", tmp_path / "empty.png"
     stats = viewing.image_stats(robot_png)
     assert (stats.width, stats.height) == (640, 480)
     assert stats.std > 5.0 and stats.n_colors > 50, f"blank screenshot: {stats}"
-    from PIL import Image
+    empty_stats = viewing.image_stats(empty_png)
+    assert empty_stats.std > 5.0, f"the empty scene's frame was not drawn: {empty_stats}"
 
     a = np.asarray(Image.open(robot_png).convert("RGB"), dtype=int)
     b = np.asarray(Image.open(empty_png).convert("RGB"), dtype=int)
