@@ -6,6 +6,8 @@ reruns with the contacts moved by 1e-9 m); a case counts as agreement only when 
 Run it under ``FRACGRASP_PERTURB=<seed>`` and ``OPENBLAS_CORETYPE=Prescott`` to see another
 CPU's round-off: the counts and the median/largest difference must stay within their tolerances.
 
+0. **The SOCP** (issue 21): the study with its exact-cone solves through cvxpy and through
+   Clarabel directly, in the same run: CPU seconds, the ratio, and the two tables compared.
 1. **Old against new** (issue 21): the slip ramp (:func:`fracgrasp.physics.simulation.simulate_max_wrench`)
    and the failure motion (:func:`fracgrasp.physics.failure_motion.run_case`) as they were at
    :data:`BASELINE` (read from git, run on today's model builder and planner) and as they are,
@@ -123,9 +125,42 @@ def compare_failure_motion() -> None:
     )
 
 
+def compare_socp(n: int) -> None:
+    """The agreement study in one process with its SOCPs through cvxpy (the path before issue 21,
+    :func:`fracgrasp.grasping.conic.socp_max_wrench_cvxpy`) and through Clarabel directly (today's
+    :func:`fracgrasp.grasping.conic.socp_max_wrench`): CPU seconds, the ratio, and every column of
+    the two tables compared (statuses equal, numbers to the last bit)."""
+    import fracgrasp.grasping.conic as conic
+
+    agreement.agreement_study(1)  # imports and first-call caches out of the timing
+    conic.socp_max_wrench_cvxpy(*agreement.study_case(0, 0)[::2])
+    direct = physics.socp_max_wrench
+    t0 = time.process_time()
+    try:
+        physics.socp_max_wrench = conic.socp_max_wrench_cvxpy
+        old = agreement.agreement_study(n)
+    finally:
+        physics.socp_max_wrench = direct
+    t1 = time.process_time()
+    new = agreement.agreement_study(n)
+    t2 = time.process_time()
+    num = [c for c in old.columns if old[c].dtype.kind == "f"]
+    same_text = all((old[c] == new[c]).all() for c in old.columns if c not in num)
+    a, b = old[num].to_numpy(), new[num].to_numpy()
+    both = np.isfinite(a) & np.isfinite(b)
+    diff = float(np.max(np.abs(a[both] - b[both]) / np.maximum(np.abs(a[both]), 1e-300)))
+    print(
+        f"agreement study, {n} cases, 1 process: SOCP through cvxpy {t1 - t0:.1f} s CPU, Clarabel "
+        f"directly {t2 - t1:.1f} s: {(t1 - t0) / (t2 - t1):.2f} x; statuses and text "
+        f"{'identical' if same_text else 'DIFFERENT'}, NaNs {'in the same places' if (np.isnan(a) == np.isnan(b)).all() else 'DIFFERENT'}, "
+        f"largest relative difference of a number {diff:.1e}; load {os.getloadavg()}"
+    )
+
+
 def main(n: int = 200, processes: int = 2, compare: int = 40) -> None:
     print(f"load average (1, 5, 15 min) before the runs: {os.getloadavg()}")
     if compare > 0:
+        compare_socp(compare)
         compare_ramp(compare)
         compare_failure_motion()
         print(f"load average after the comparisons: {os.getloadavg()}")
