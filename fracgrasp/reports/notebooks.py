@@ -397,8 +397,9 @@ _KERNEL_STATE: dict[str, Any] = {}
 def save_kernel_state() -> None:
     """Inside a warm kernel, once its imports are done: remember what a notebook may change.
 
-    :class:`WarmKernel` calls this after the kernel has imported the template's modules;
-    :func:`restore_kernel_state` puts it back before every notebook: the working folder,
+    :class:`WarmKernel` runs this function's source in the kernel (a module of its own, so that
+    nothing of ``fracgrasp`` is imported for it) once the kernel has imported the template's
+    modules; :func:`restore_kernel_state` puts it back before every notebook: the working folder,
     the environment, ``sys.path``, the warning filters, IPython's traceback mode,
     matplotlib's rcParams and numpy's error and print options.
     """
@@ -556,7 +557,8 @@ class WarmKernel:
     the HTML together.  A warm kernel pays for them once: it is started with the options of
     :func:`run_notebook` (:data:`KERNEL_ARGUMENTS`, working folder
     :data:`fracgrasp.core.paths.NOTEBOOKS`), imports the template's modules
-    (:func:`template_imports`) and saves its state (:func:`save_kernel_state`); before each
+    (:func:`template_imports`) and saves its state (:func:`save_kernel_state`, sent as
+    source: preparing the kernel imports nothing the template does not); before each
     run it puts that state back (:func:`restore_kernel_state`: an empty namespace, execution
     count 1, the same warning filters, figures, rcParams, folder and environment), and
     papermill runs the notebook in it as usual.
