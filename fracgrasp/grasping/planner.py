@@ -41,6 +41,7 @@ from __future__ import annotations
 
 import math
 import warnings
+import weakref
 from dataclasses import dataclass, fields, replace
 
 import numpy as np
@@ -710,6 +711,19 @@ def _read_only(solved):
     return values, method
 
 
+_PROGRAMS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+"""A canonical grasp's wrench matrix and force program, for as long as the grasp lives (the
+memo's grasps are shared by the maps of one plan: :data:`_CANONICAL`)."""
+
+
+def _program(g0: Grasp):
+    """``(grasp_matrix(g0), force_program(g0))``, built once per grasp (:data:`_PROGRAMS`)."""
+    found = _PROGRAMS.get(g0)
+    if found is None:
+        found = _PROGRAMS[g0] = (grasp_matrix(g0), force_program(g0))
+    return found
+
+
 def _canonical_grasps(sites, rolls, friction, kw):
     """Canonical grasp of each (site, roll), its force closure (one test per distinct grasp).
 
@@ -780,7 +794,8 @@ def _axial_map(sites, az, canon, closure, T, opts: MapOptions):
     keys = [key for key in sorted(canon) if closure[key]]
     if not keys:
         return s, "none"
-    progs = [force_program(canon[key]) for key in keys]
+    built = [_program(canon[key]) for key in keys]
+    progs = [b[1] for b in built]
     frames = np.stack([sites[i].frame for i, _ in keys])  # (K, 3, 3)
     z_c = frames[:, 2, :]  # F^T e_z: the third row of each frame
     t_c = np.einsum("kji,kj->ki", frames, np.stack([sites[i].center for i, _ in keys]))
@@ -793,7 +808,7 @@ def _axial_map(sites, az, canon, closure, T, opts: MapOptions):
         )
         return out * metric[None, :, None]
 
-    P, U, _ = task_rows(prescribed(np.stack([grasp_matrix(canon[key]) for key in keys])))
+    P, U, _ = task_rows(prescribed(np.stack([b[0] for b in built])))
     E = P @ prescribed(np.stack([p.W for p in progs]))  # (K, 4, m)
     R = np.stack([sites[i].placements(az)[0] for i, _ in keys])  # (K, n_az, 3, 3)
     moments = np.einsum("kaji,tj->kati", R, T[:, 3:])  # R^T M, (K, n_az, n_t, 3)
