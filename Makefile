@@ -25,16 +25,18 @@ ALLOW_ROOT := $(if $(filter 0,$(shell id -u)),--allow-root,)
 
 venv: $(STAMP)
 
-# uv installs the lock's exact versions as pip would, with parallel downloads and without compiling
-# every module to bytecode up front (Python compiles what it imports, once): on a fresh clone
-# ~30 s against pip's ~4 min.  pip only installs uv itself, at a pinned version.
+# uv installs the lock's exact versions as pip would, downloading and compiling to bytecode in
+# parallel: on a fresh clone ~1 min against pip's ~4 min.  pip only installs uv itself, at a pinned
+# version.  The bytecode is compiled at install, as pip does, since an environment that sets
+# PYTHONDONTWRITEBYTECODE=1 (this project's machines do) would otherwise compile every module it
+# imports from source in every process: 9.4 s against 3.2 s to import the stack.
 UV_VERSION := 0.13.15
 UV := $(VENV)/bin/uv
 
 $(STAMP): requirements.lock pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet uv==$(UV_VERSION)
-	$(UV) pip install --quiet --python $(PY) -r requirements.lock
+	$(UV) pip install --quiet --python $(PY) --compile-bytecode -r requirements.lock
 	$(UV) pip install --quiet --python $(PY) --no-deps --no-build-isolation -e .
 	touch $(STAMP)
 
@@ -86,7 +88,8 @@ PHYSICS_TESTS := tests/test_physics.py tests/test_soft_finger.py tests/test_elli
 # default-tier files compare numbers with tolerances far above round-off, or test formats, files,
 # processes and pages; repeating them (~30 s) would find nothing.
 CORETYPE_TESTS := tests/test_quality.py tests/test_max_wrench_continuity.py \
-	tests/test_engine.py tests/test_engine_elliptic.py tests/test_engine_robust.py
+	tests/test_engine.py tests/test_engine_elliptic.py tests/test_engine_robust.py \
+	tests/test_bounded_simplex.py
 CORETYPE := OPENBLAS_CORETYPE=$(OTHER_CORETYPE) FRACGRASP_QUICK=1 OMP_NUM_THREADS=1
 # $(call timed,COMMAND): echo COMMAND, run it, print the step's wall time whatever it returns.
 timed = @t0=$$(date +%s); trap 'echo "[$@: $$(( $$(date +%s) - t0 )) s]"' EXIT; echo '$(1)'; $(1)
@@ -130,9 +133,12 @@ test-notebooks: $(filter %/09_physics_check.ipynb,$(DOCS_NOTEBOOKS)) $(DOCS_NOTE
 
 test-docs: docs
 
-# the site as sphinx left it (--keep-going writes every page even when a warning fails the build)
+# the site as sphinx left it (--keep-going writes every page even when a warning fails the build);
+# the files that hold browser tests, by name: `pytest tests -m browser` would import every test
+# module (and what they import) to keep a few (collection 11 s -> 4 s of CPU)
+BROWSER_TESTS := $(filter-out tests/test_lab.py,$(shell grep -l "mark.browser" tests/test_*.py))
 test-browser: docs-site
-	$(call timed,FRACGRASP_QUICK=1 $(PY) -m pytest tests -m browser --ignore=tests/test_lab.py)
+	$(call timed,FRACGRASP_QUICK=1 $(PY) -m pytest -m browser $(BROWSER_TESTS))
 
 test-lab: $(STAMP)
 	$(call timed,FRACGRASP_QUICK=1 $(PY) -m pytest tests/test_lab.py -m browser)

@@ -211,8 +211,11 @@ def test_live_widgets_follows_the_parameter_else_asks_for_a_jupyter_server(monke
 @pytest.mark.notebook
 @pytest.mark.parametrize(
     "parameters",
-    [None, {"interactive": None}],
-    ids=["run_notebook", "default_as_nbmake_runs_it"],
+    [
+        # both runs execute notebook 08 whole: the default tier keeps the one nbmake's run takes
+        pytest.param(None, id="run_notebook", marks=pytest.mark.slow),
+        pytest.param({"interactive": None}, id="default_as_nbmake_runs_it"),
+    ],
 )
 def test_the_explorer_run_headless_opens_no_widget_comm_and_shows_its_figure(
     parameters, tmp_path, monkeypatch

@@ -1,6 +1,6 @@
 """Property tests in two tiers: a few examples in the default tier, all of them in the slow one.
 
-``make unit`` runs the default tier; ``make test`` also runs the slow tier (test-coretype-slow).
+``make unit`` and ``make test`` run the default tier; ``make test-slow`` runs the slow tier.
 A property whose many examples cost seconds keeps its class of bug caught by ``make unit`` with
 its first examples, and its whole search in the slow tier: the same body, the same assertions.
 """
