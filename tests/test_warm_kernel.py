@@ -226,3 +226,77 @@ def test_restore_puts_back_what_save_saw(tmp_path, monkeypatch):
         warnings.filters[:] = saved_filters
         np.seterr(**saved_err)
         matplotlib.rcParams["lines.linewidth"] = width
+
+
+# reproduce's warm kernel: other notebooks one after another in the kernel of all their imports
+SEEDS = """\
+np.random.seed(0)
+random.seed(0)
+np.set_printoptions(precision=2)
+os.environ["FRACGRASP_QUICK"] = "changed"
+os.environ["FRACGRASP_TEST_DIRT"] = "left"
+plt.style.use("ggplot")
+plt.figure()
+plt.ioff()
+print(size, os.getpid())
+"""
+SEES = """\
+print("numpy seeded:", np.random.rand() == 0.5488135039273248)  # np.random.seed(0)'s first
+print("random seeded:", random.random() == 0.8444218515250481)  # random.seed(0)'s first
+print("print options:", np.get_printoptions()["precision"])
+print("env:", os.environ.get("FRACGRASP_QUICK"), os.environ.get("FRACGRASP_TEST_DIRT"))
+print("pyplot:", plt.rcParams["axes.facecolor"], plt.get_fignums(), plt.isinteractive())
+print("parameter:", "size" in globals())
+"""
+
+
+def _plain_notebook(path, cells, parameters=None):
+    nb = nbformat.v4.new_notebook()
+    nb.metadata["kernelspec"] = {
+        "name": "python3",
+        "display_name": "Python 3",
+        "language": "python",
+    }
+    head = nbformat.v4.new_code_cell(
+        "import os\nimport random\n\nimport matplotlib.pyplot as plt\nimport numpy as np"
+    )
+    nb.cells = [head] + [nbformat.v4.new_code_cell(c) for c in cells]
+    if parameters is not None:
+        first = nbformat.v4.new_code_cell(parameters)
+        first.metadata["tags"] = ["parameters"]
+        nb.cells.insert(0, first)
+    nbformat.write(nb, path)
+    return path
+
+
+@pytest.mark.slow
+def test_reproduces_warm_kernel_gives_the_next_notebook_a_fresh_state(tmp_path, monkeypatch):
+    monkeypatch.setenv("FRACGRASP_QUICK", "1")  # what the kernels inherit
+    seeds = _plain_notebook(tmp_path / "seeds.ipynb", [SEEDS], parameters="size = 1")
+    sees = _plain_notebook(tmp_path / "sees.ipynb", [SEES])
+    imports = notebooks.notebooks_imports([seeds, sees])
+    assert imports.splitlines() == [
+        "import os",
+        "import random",
+        "import matplotlib.pyplot as plt",
+        "import numpy as np",
+    ]
+    fresh = notebooks.run_notebook(sees, tmp_path / "fresh.ipynb")
+    try:
+        warm = []
+        for i, nb in enumerate([seeds, sees, seeds, sees]):
+            params = {"size": 9} if nb == seeds else None
+            out = tmp_path / f"warm{i}.ipynb"
+            warm.append(notebooks.run_in_warm_kernel(nb, out, params, imports=imports))
+    finally:
+        notebooks.close_warm_kernels()
+    look = _outputs(fresh)
+    printed = "".join(t for _, kind, t in look[-1][1] if kind == "stdout")
+    # a fresh kernel: unseeded generators, default options, the inherited environment, no figure
+    assert "numpy seeded: False\nrandom seeded: False\nprint options: 8\n" in printed
+    assert "env: 1 None\n" in printed and "pyplot: white [] True\nparameter: False" in printed
+    size, pid = _outputs(warm[0])[-1][1][0][2].split()
+    assert size == "9"  # the parameter reached the notebook that declares it
+    assert _outputs(warm[2])[-1][1][0][2].split() == ["9", pid]  # one kernel ran all four
+    for out in warm[1::2]:
+        assert _outputs(out) == look

@@ -44,6 +44,7 @@ __all__ = [
     "save_kernel_state",
     "restore_kernel_state",
     "template_imports",
+    "notebooks_imports",
     "HEADLESS_PARAMETERS",
     "live_widgets",
     "KERNEL_START_FAILURE",
@@ -184,6 +185,9 @@ REPRODUCE_CELL_TIMEOUT_S = 900.0
 about 2 min on a busy 2-core machine, so 900 s only ends a hang, which then
 fails the notebook, named in the error, instead of holding ``make reproduce``."""
 
+REPRODUCE_WARM = False
+"""Whether :func:`reproduce` runs its notebooks in warm kernels (one a worker) by default."""
+
 
 KERNEL_ARGUMENTS: tuple[str, ...] = ("--IPKernelApp.log_level=ERROR", "--matplotlib=inline")
 """Command-line options for papermill's kernels.
@@ -242,7 +246,9 @@ class ReproduceFailed(RuntimeError):
     """
 
 
-def reproduce(out_dir: Path | None = None, workers: int = 1) -> list[Path]:
+def reproduce(
+    out_dir: Path | None = None, workers: int = 1, warm: bool = REPRODUCE_WARM
+) -> list[Path]:
     """Run every numbered notebook; executed copies go to ``build/notebooks``.
 
     The notebooks are independent (each reproduces its own figures from the
@@ -253,19 +259,28 @@ def reproduce(out_dir: Path | None = None, workers: int = 1) -> list[Path]:
     cell, its error and the line that raised it (:func:`failure_in_words`); then
     :class:`ReproduceFailed` names them all.  The seconds each notebook took go
     to ``durations.json`` beside the executed copies.
+
+    ``warm``: each worker runs its notebooks one after another in one :class:`WarmKernel`
+    (:func:`run_in_warm_kernel`), which has imported every notebook's modules
+    (:func:`notebooks_imports`) and is put back before each as a fresh kernel would be;
+    a notebook that fails drops the kernel (the next gets a new one).  Else each notebook
+    gets a fresh kernel (:func:`run_notebook`).
     """
     if workers < 1:
         raise ValueError(f"workers must be at least 1, got {workers}")
     out_dir = Path(out_dir) if out_dir is not None else paths.BUILD / "notebooks"
     nbs = numbered_notebooks()
+    imports = notebooks_imports(nbs) if warm else None
     if workers == 1:
-        runs = {nb: _reproduce_one(nb, out_dir) for nb in nbs}
+        runs = {nb: _reproduce_one(nb, out_dir, imports) for nb in nbs}
+        close_warm_kernels()
     else:
         from concurrent.futures import ProcessPoolExecutor
 
         with ProcessPoolExecutor(max_workers=workers) as pool:
             futures = {
-                nb: pool.submit(_reproduce_one, nb, out_dir) for nb in run_order(nbs, out_dir)
+                nb: pool.submit(_reproduce_one, nb, out_dir, imports)
+                for nb in run_order(nbs, out_dir)
             }
             runs = {nb: futures[nb].result() for nb in nbs}
     _record_durations(out_dir, {nb.stem: t for nb, (t, err) in runs.items() if err is None})
@@ -294,13 +309,20 @@ def _figures_done(nbs: list[Path], out_dir: Path) -> list[Path]:
     return [out_dir / nb.name for nb in nbs]
 
 
-def _reproduce_one(nb: Path, out_dir: Path) -> tuple[float, str | None]:
+def _reproduce_one(nb: Path, out_dir: Path, imports: str | None) -> tuple[float, str | None]:
     """One notebook of :func:`reproduce`: ``(seconds, None)``, or ``(seconds, the error in one
-    line)`` after printing that line once."""
+    line)`` after printing that line once.  ``imports``: in this process's warm kernel for them
+    (:func:`run_in_warm_kernel`), else (None) in a fresh kernel."""
     start = time.perf_counter()
     print(f"running {nb.name} ...", flush=True)
     try:
-        run_notebook(nb, out_dir / nb.name, timeout=REPRODUCE_CELL_TIMEOUT_S)
+        if imports is None:
+            run_notebook(nb, out_dir / nb.name, timeout=REPRODUCE_CELL_TIMEOUT_S)
+        else:
+            _close_kernels_at_worker_exit()
+            run_in_warm_kernel(
+                nb, out_dir / nb.name, timeout=REPRODUCE_CELL_TIMEOUT_S, imports=imports
+            )
     except Exception as exc:  # papermill raises PapermillExecutionError with the cell
         took = time.perf_counter() - start
         error = failure_in_words(exc)
@@ -309,6 +331,18 @@ def _reproduce_one(nb: Path, out_dir: Path) -> tuple[float, str | None]:
     took = time.perf_counter() - start
     print(f"  {nb.name} done in {took:.1f} s -> {out_dir / nb.name}", flush=True)
     return took, None
+
+
+_FINALIZER: list = []
+
+
+def _close_kernels_at_worker_exit() -> None:
+    """Close this process's warm kernels as it exits, also in a pool's worker (whose exit runs
+    multiprocessing's finalizers but not :mod:`atexit`)."""
+    if not _FINALIZER:
+        import multiprocessing.util
+
+        _FINALIZER.append(multiprocessing.util.Finalize(None, close_warm_kernels, exitpriority=10))
 
 
 _ANSI = re.compile(r"\x1b\[[0-9;]*m")
@@ -436,7 +470,10 @@ def restore_kernel_state() -> None:
     at 1 again (``InteractiveShell.reset(new_session=True)``), every figure is closed, and each
     item :func:`save_kernel_state` remembered is put back.  ``warnings.resetwarnings`` also
     makes Python forget which warnings it has shown once (each module's registry), so a
-    notebook shows the same warnings as in a fresh kernel.  Imported modules stay imported.
+    notebook shows the same warnings as in a fresh kernel.  numpy's global ``RandomState``
+    (``np.random.seed``) and Python's ``random`` are seeded again from the operating system,
+    as in a new process: a seed one notebook set does not reach the next.  Imported modules
+    stay imported.
     """
     import copy
 
@@ -468,6 +505,11 @@ def restore_kernel_state() -> None:
 
         np.seterr(**state["numpy_err"])
         np.set_printoptions(**state["numpy_print"])
+        np.random.seed()  # noqa: NPY002 (the legacy global RandomState: fresh entropy, as a new process)
+    if "random" in sys.modules:
+        import random
+
+        random.seed()
     os.chdir(str(state["cwd"]))
     environ: dict = state["environ"]
     for name in set(os.environ) - set(environ):
@@ -500,6 +542,14 @@ def template_imports(notebook: Path) -> str:
             if isinstance(node, ast.Import | ast.ImportFrom):
                 lines[ast.unparse(node)] = None
     return "\n".join(lines)
+
+
+def notebooks_imports(notebooks: list[Path]) -> str:
+    """The top-level imports of all ``notebooks`` (:func:`template_imports`), each once, in order."""
+    lines: dict[str, None] = {}
+    for nb in notebooks:
+        lines.update(dict.fromkeys(template_imports(nb).splitlines()))
+    return "\n".join(line for line in lines if line)
 
 
 _KERNEL_MODULE = "fracgrasp_warm_kernel"
@@ -569,8 +619,9 @@ class WarmKernel:
     its own with its own asyncio loop, so any thread may call :meth:`run`.
     """
 
-    def __init__(self, template: Path) -> None:
-        self.key = _template_key(template)
+    def __init__(self, template: Path, imports: str | None = None) -> None:
+        self.key = _kernel_key(template, imports)
+        self.imports = imports
         self.km = None
         self.runs = 0
         self.busy = False
@@ -645,7 +696,8 @@ class WarmKernel:
         finally:
             kc.stop_channels()
             km.handed_out.remove(kc)
-        shown = self._execute(template_imports(template) + "\n" + _kernel_functions(), 600.0)
+        imports = template_imports(template) if self.imports is None else self.imports
+        shown = self._execute(imports + "\n" + _kernel_functions(), 600.0)
         if shown:  # a fresh kernel would show this in the notebook: run it in one
             raise WarmKernelError(f"the template's imports print {len(shown)} output(s)")
 
@@ -726,9 +778,12 @@ class WarmKernel:
             self.kill()
 
 
-def _template_key(template: Path) -> tuple[str, str]:
+def _kernel_key(template: Path, imports: str | None) -> tuple[str, str]:
+    """What a warm kernel is kept for: its template (path and content), or the imports it was given."""
     import hashlib
 
+    if imports is not None:
+        return "imports", hashlib.sha256(imports.encode()).hexdigest()
     path = Path(template).resolve()
     return str(path), hashlib.sha256(path.read_bytes()).hexdigest()
 
@@ -745,6 +800,7 @@ def run_in_warm_kernel(
     parameters: Mapping[str, object] | None = None,
     *,
     timeout: float | None = None,
+    imports: str | None = None,
 ) -> Path:
     """:func:`run_notebook`, in a :class:`WarmKernel` of this process that the next run reuses.
 
@@ -752,15 +808,18 @@ def run_in_warm_kernel(
     (from several threads) each get a kernel of their own; a kernel is dropped after any run
     that raised.  A template whose imports print something, or whose kernel cannot be
     prepared, runs in a fresh kernel (:func:`run_notebook`).  :func:`close_warm_kernels`
-    ends them all (also done when the process exits).
+    ends them all (also done when the process exits).  ``imports`` (statements, one a line):
+    a kernel that imports these instead of the template's, kept for any notebook run with
+    the same ``imports`` (:func:`reproduce` gives all its notebooks' imports,
+    :func:`notebooks_imports`, so one kernel runs them one after another).
     """
     output = Path(output)
     output.parent.mkdir(parents=True, exist_ok=True)
     given = _given_parameters(notebook, parameters)
-    key = _template_key(notebook)
+    key = _kernel_key(notebook, imports)
     if key in _COLD:
         return run_notebook(notebook, output, given, timeout=timeout)
-    kernel = _take_kernel(key, notebook)
+    kernel = _take_kernel(key, notebook, imports)
     try:
         result = kernel.run(notebook, output, given, timeout)
     except WarmKernelError as exc:
@@ -783,7 +842,7 @@ def run_in_warm_kernel(
     return result
 
 
-def _take_kernel(key, template: Path) -> WarmKernel:
+def _take_kernel(key, template: Path, imports: str | None) -> WarmKernel:
     with _WARM_LOCK:
         for kernel in _IDLE:
             if kernel.key == key:
@@ -793,7 +852,7 @@ def _take_kernel(key, template: Path) -> WarmKernel:
         for kernel in stale:
             _IDLE.remove(kernel)
             _WARM.remove(kernel)
-        kernel = WarmKernel(template)
+        kernel = WarmKernel(template, imports)
         _WARM.append(kernel)
     for old in stale:
         old.close()
