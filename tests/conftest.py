@@ -13,13 +13,20 @@ import pickle
 import sys
 from pathlib import Path
 
-import _shards
-import pytest
-from hypothesis import settings
+# The package and the test modules keep their bytecode (__pycache__, ignored by git) from run to
+# run even where PYTHONDONTWRITEBYTECODE=1 (this project's machines set it): without it every
+# pytest process compiled the package and rewrote the asserts of every test module it imported
+# anew, ~6 s of a make unit shard's ~11 s collection.  The stack's bytecode is compiled at
+# install (make venv); this only lets the files of the checkout be cached too.
+sys.dont_write_bytecode = False
 
-import fracgrasp as fg
-from fracgrasp.core import paths
-from fracgrasp.reports.batch import code_fingerprint
+import _shards  # noqa: E402
+import pytest  # noqa: E402
+from hypothesis import settings  # noqa: E402
+
+import fracgrasp as fg  # noqa: E402
+from fracgrasp.core import paths  # noqa: E402
+from fracgrasp.reports.batch import code_fingerprint  # noqa: E402
 
 # Property tests run the same examples on every machine (CI included): a
 # failure is then reproducible from the commit alone, and a busy 2-core
