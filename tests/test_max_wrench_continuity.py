@@ -21,8 +21,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from grasp_factories import crs_transmission, crs_world_jacobian
-from hypothesis import assume, given, settings
+from hypothesis import assume
 from hypothesis import strategies as st
+from tiers import property_tiers
 
 import fracgrasp as fg
 from fracgrasp.grasping.conic import socp_max_wrench
@@ -204,18 +205,7 @@ def test_batched_simplex_gives_an_exact_zero_outside_the_span():
         assert _engine(g, d, "simplex") == 0.0 and socp_max_wrench(g, d) == 0.0
 
 
-@settings(max_examples=30, derandomize=True, deadline=None)
-@given(
-    seed=st.integers(0, 10_000),
-    index=st.integers(0, 299),
-    exponents=st.lists(st.floats(-9.0, -4.0), min_size=4, max_size=4),
-    axes=st.lists(
-        st.tuples(*[st.floats(-1.0, 1.0)] * 3).filter(lambda v: np.linalg.norm(v) > 0.1),
-        min_size=4,
-        max_size=4,
-    ),
-)
-def test_random_grasps_with_moved_tips_stay_in_the_pyramid_gap_and_agree_with_the_engine(
+def random_grasps_with_moved_tips_stay_in_the_pyramid_gap_and_agree_with_the_engine(
     seed, index, exponents, axes
 ):
     """The agreement study's 2- to 4-tip grasps, each tip moved 1e-9 to 1e-4 m, the study's
@@ -230,3 +220,22 @@ def test_random_grasps_with_moved_tips_stay_in_the_pyramid_gap_and_agree_with_th
     ratio = _singular_values(g) / _singular_values(g)[0]
     assume(not np.any((ratio > SPAN_TOL / 10) & (ratio < SPAN_TOL * 10)))
     _check(g, _in_span(g, d0))
+
+
+# one body in both tiers (tests/tiers.py): its first 10 examples here, all 30 in the slow tier
+(
+    test_random_grasps_with_moved_tips_stay_in_the_pyramid_gap_and_agree_with_the_engine,
+    test_random_grasps_with_moved_tips_stay_in_the_pyramid_gap_and_agree_with_the_engine_30,
+) = property_tiers(
+    random_grasps_with_moved_tips_stay_in_the_pyramid_gap_and_agree_with_the_engine,
+    examples=30,
+    default=10,
+    seed=st.integers(0, 10_000),
+    index=st.integers(0, 299),
+    exponents=st.lists(st.floats(-9.0, -4.0), min_size=4, max_size=4),
+    axes=st.lists(
+        st.tuples(*[st.floats(-1.0, 1.0)] * 3).filter(lambda v: np.linalg.norm(v) > 0.1),
+        min_size=4,
+        max_size=4,
+    ),
+)
