@@ -11,9 +11,10 @@ in reading order, each into a folder of its own:
 
 Each way's wall time and CPU time (``getrusage`` of this process and its children: every kernel
 is shut down and waited for by the end of its way), with the load before and after.  After each
-notebook the figures it wrote (files in :data:`fracgrasp.core.paths.FIGURES` newer than its
-start) are copied aside; then the two ways are compared notebook by notebook: every
-``text/plain`` and ``stream`` output of every cell, in order, as text, and every figure's pixels
+notebook the figures it wrote (PNG files in :data:`fracgrasp.core.paths.FIGURES` new or with
+another modification time than before it) are copied aside; then the two ways are compared notebook by notebook: every
+``text/plain`` and ``stream`` output of every cell, in order, as text (a cell's consecutive
+stream messages joined: how its prints are cut into messages depends on timing), and every figure's pixels
 (``matplotlib.image.imread``, same shape, every value equal), and the same set of figures.
 FRACGRASP_QUICK=1 runs the notebooks in quick mode (figures into ``build/figures-quick``)::
 
@@ -50,11 +51,15 @@ def cpu_seconds() -> float:
 def outputs(executed: Path) -> list[tuple[int, str, str]]:
     """(cell index, kind, text) of every text/plain and stream output of an executed notebook."""
     cells = json.loads(executed.read_text())["cells"]
-    found = []
+    found: list[tuple[int, str, str]] = []
     for i, cell in enumerate(cells):
         for out in cell.get("outputs", []):
             if out["output_type"] == "stream":
-                found.append((i, "stream:" + out["name"], "".join(out["text"])))
+                kind, text = "stream:" + out["name"], "".join(out["text"])
+                if found and found[-1][:2] == (i, kind):  # how prints are cut into messages
+                    found[-1] = (i, kind, found[-1][2] + text)  # depends on timing: join them
+                else:
+                    found.append((i, kind, text))
             plain = out.get("data", {}).get("text/plain")
             if plain is not None:
                 found.append((i, out["output_type"], "".join(plain)))
@@ -67,7 +72,7 @@ def run_way(way: str, nbs: list[Path], out: Path) -> tuple[float, float, dict[st
     each: dict[str, float] = {}
     cpu0, wall0 = cpu_seconds(), time.perf_counter()
     for nb in nbs:
-        start = time.time() - 1.0  # file times: a second's slack below the start
+        before = {p: p.stat().st_mtime_ns for p in paths.FIGURES.glob("*.png")}
         t0 = time.perf_counter()
         executed = out / nb.name
         if way == "fresh":
@@ -80,7 +85,7 @@ def run_way(way: str, nbs: list[Path], out: Path) -> tuple[float, float, dict[st
         figs = out / "figures" / nb.stem
         figs.mkdir(parents=True)
         for fig in paths.FIGURES.glob("*.png"):
-            if fig.stat().st_mtime >= start:
+            if before.get(fig) != fig.stat().st_mtime_ns:  # written by this notebook
                 shutil.copy2(fig, figs / fig.name)
         print(f"  {way} {nb.stem}: {each[nb.stem]:.1f} s", flush=True)
     nbk.close_warm_kernels()
