@@ -51,8 +51,23 @@ def test_reproduce_bounds_each_cell(monkeypatch, tmp_path):
     seen = []
     monkeypatch.setattr(notebooks, "numbered_notebooks", lambda: [Path("01_a.ipynb")])
     monkeypatch.setattr(notebooks, "run_notebook", lambda nb, out, **kw: seen.append(kw) or out)
-    notebooks.reproduce(tmp_path)
+    notebooks.reproduce(tmp_path, warm=False)
     assert seen == [{"timeout": notebooks.REPRODUCE_CELL_TIMEOUT_S}]
+
+
+def test_reproduce_runs_its_notebooks_in_warm_kernels_of_all_their_imports(monkeypatch, tmp_path):
+    names = [Path(n) for n in ("01_a.ipynb", "02_b.ipynb")]
+    seen = []
+    monkeypatch.setattr(notebooks, "numbered_notebooks", lambda: names)
+    monkeypatch.setattr(notebooks, "notebooks_imports", lambda nbs: f"imports of {len(nbs)}")
+    monkeypatch.setattr(notebooks, "run_notebook", lambda *a, **kw: pytest.fail("a fresh kernel"))
+    monkeypatch.setattr(
+        notebooks, "run_in_warm_kernel", lambda nb, out, **kw: seen.append((nb, kw)) or out
+    )
+    notebooks.reproduce(tmp_path)
+    # by default: every notebook, in one kind of kernel, prepared with every notebook's imports
+    kw = {"timeout": notebooks.REPRODUCE_CELL_TIMEOUT_S, "imports": "imports of 2"}
+    assert notebooks.REPRODUCE_WARM and seen == [(names[0], kw), (names[1], kw)]
 
 
 def _fake_run(nb, out, **kwargs):
@@ -69,7 +84,7 @@ def test_parallel_reproduce_runs_every_notebook_and_names_the_failure(monkeypatc
     monkeypatch.setattr(notebooks, "numbered_notebooks", lambda: names)
     monkeypatch.setattr(notebooks, "run_notebook", _fake_run)  # forked workers inherit it
     with pytest.raises(notebooks.ReproduceFailed, match="1 of 3 notebooks failed:\n  02_b.ipynb: "):
-        notebooks.reproduce(tmp_path, workers=2)
+        notebooks.reproduce(tmp_path, workers=2, warm=False)
     # the notebooks beside the failing one still finished
     assert (tmp_path / "01_a.ipynb").read_text() == str(notebooks.REPRODUCE_CELL_TIMEOUT_S)
     assert (tmp_path / "03_c.ipynb").exists()
@@ -82,7 +97,7 @@ def test_serial_reproduce_runs_every_notebook_prints_each_failure_once_then_name
     monkeypatch.setattr(notebooks, "numbered_notebooks", lambda: names)
     monkeypatch.setattr(notebooks, "run_notebook", _fake_run)
     with pytest.raises(notebooks.ReproduceFailed) as failed:
-        notebooks.reproduce(tmp_path)
+        notebooks.reproduce(tmp_path, warm=False)
     out, err = capsys.readouterr()
     assert (tmp_path / "03_c.ipynb").exists()  # a failure does not stop the notebooks after it
     assert err.count("simulated cell error") == 1 and "FAILED 02_b.ipynb after" in err
@@ -155,7 +170,7 @@ def test_parallel_reproduce_records_each_notebooks_seconds_and_keeps_a_failed_on
     monkeypatch.setattr(notebooks, "numbered_notebooks", lambda: names)
     monkeypatch.setattr(notebooks, "run_notebook", _fake_run)
     with pytest.raises(notebooks.ReproduceFailed, match="02_b.ipynb: RuntimeError: simulated"):
-        notebooks.reproduce(tmp_path, workers=2)
+        notebooks.reproduce(tmp_path, workers=2, warm=False)
     import json
 
     rec = json.loads((tmp_path / notebooks.DURATIONS_FILE).read_text())
@@ -283,6 +298,7 @@ def test_the_reproduce_command_says_each_failure_once_and_exits_1(monkeypatch, t
     monkeypatch.setattr(notebooks, "numbered_notebooks", lambda: names)
     monkeypatch.setattr(notebooks, "run_notebook", _fake_run)
     monkeypatch.setattr(notebooks.paths, "BUILD", tmp_path)
+    monkeypatch.setattr(notebooks, "REPRODUCE_WARM", False)  # fresh kernels: _fake_run
     assert main(["reproduce", "--workers", "1"]) == 1
     err = capsys.readouterr().err
     # the failure as it happened, then the summary naming it: no traceback

@@ -247,6 +247,7 @@ print("print options:", np.get_printoptions()["precision"])
 print("env:", os.environ.get("FRACGRASP_QUICK"), os.environ.get("FRACGRASP_TEST_DIRT"))
 print("pyplot:", plt.rcParams["axes.facecolor"], plt.get_fignums(), plt.isinteractive())
 print("parameter:", "size" in globals())
+print("main:", sorted(k for k in globals() if len(k) > 4 and k[:2] == k[-2:] == "__"), __spec__)  # spawn reads __spec__
 """
 
 
@@ -294,6 +295,7 @@ def test_reproduces_warm_kernel_gives_the_next_notebook_a_fresh_state(tmp_path, 
     printed = "".join(t for _, kind, t in look[-1][1] if kind == "stdout")
     # a fresh kernel: unseeded generators, default options, the inherited environment, no figure
     assert "numpy seeded: False\nrandom seeded: False\nprint options: 8\n" in printed
+    assert "'__name__', '__package__', '__spec__'] None\n" in printed  # as ipykernel sets them
     assert "env: 1 None\n" in printed and "pyplot: white [] True\nparameter: False" in printed
     size, pid = _outputs(warm[0])[-1][1][0][2].split()
     assert size == "9"  # the parameter reached the notebook that declares it

@@ -185,8 +185,12 @@ REPRODUCE_CELL_TIMEOUT_S = 900.0
 about 2 min on a busy 2-core machine, so 900 s only ends a hang, which then
 fails the notebook, named in the error, instead of holding ``make reproduce``."""
 
-REPRODUCE_WARM = False
-"""Whether :func:`reproduce` runs its notebooks in warm kernels (one a worker) by default."""
+REPRODUCE_WARM = True
+"""Whether :func:`reproduce` runs its notebooks in warm kernels (one a worker) by default.
+
+``benchmarks/bench_reproduce.py`` runs the 11 notebooks fresh and one after another in one warm
+kernel and compares every text output and figure's pixels: all the same, quick and full size,
+for about 4 s of CPU less a notebook (the kernel's start and the stack's imports)."""
 
 
 KERNEL_ARGUMENTS: tuple[str, ...] = ("--IPKernelApp.log_level=ERROR", "--matplotlib=inline")
@@ -247,13 +251,13 @@ class ReproduceFailed(RuntimeError):
 
 
 def reproduce(
-    out_dir: Path | None = None, workers: int = 1, warm: bool = REPRODUCE_WARM
+    out_dir: Path | None = None, workers: int = 1, warm: bool | None = None
 ) -> list[Path]:
     """Run every numbered notebook; executed copies go to ``build/notebooks``.
 
     The notebooks are independent (each reproduces its own figures from the
-    package), so ``workers`` > 1 runs that many at once, each in its own
-    process and kernel, longest first (:func:`run_order`); serially they run in
+    package), so ``workers`` > 1 runs that many at once, each worker in its own
+    process, longest first (:func:`run_order`); serially they run in
     reading order.  Either way every notebook runs, a line is printed as each
     starts and ends, and a failing one is printed once, as it fails, with its
     cell, its error and the line that raised it (:func:`failure_in_words`); then
@@ -264,12 +268,14 @@ def reproduce(
     (:func:`run_in_warm_kernel`), which has imported every notebook's modules
     (:func:`notebooks_imports`) and is put back before each as a fresh kernel would be;
     a notebook that fails drops the kernel (the next gets a new one).  Else each notebook
-    gets a fresh kernel (:func:`run_notebook`).
+    gets a fresh kernel (:func:`run_notebook`).  None: :data:`REPRODUCE_WARM`.
     """
     if workers < 1:
         raise ValueError(f"workers must be at least 1, got {workers}")
     out_dir = Path(out_dir) if out_dir is not None else paths.BUILD / "notebooks"
     nbs = numbered_notebooks()
+    if warm is None:
+        warm = REPRODUCE_WARM
     imports = notebooks_imports(nbs) if warm else None
     if workers == 1:
         runs = {nb: _reproduce_one(nb, out_dir, imports) for nb in nbs}
@@ -448,6 +454,12 @@ def save_kernel_state() -> None:
         "path": list(sys.path),
         "filters": list(warnings.filters),
         "xmode": shell.InteractiveTB.mode if shell is not None else None,
+        # __spec__, __loader__, ... of __main__: a reset drops them, spawn's pools need __spec__
+        "dunders": {
+            k: v
+            for k, v in (shell.user_ns.items() if shell is not None else ())
+            if len(k) > 4 and k[:2] == k[-2:] == "__"
+        },
     }
     if "matplotlib" in sys.modules:
         import matplotlib
@@ -470,7 +482,9 @@ def restore_kernel_state() -> None:
     at 1 again (``InteractiveShell.reset(new_session=True)``), every figure is closed, and each
     item :func:`save_kernel_state` remembered is put back.  ``warnings.resetwarnings`` also
     makes Python forget which warnings it has shown once (each module's registry), so a
-    notebook shows the same warnings as in a fresh kernel.  numpy's global ``RandomState``
+    notebook shows the same warnings as in a fresh kernel.  ``__main__``'s dunder names that the
+    reset drops (``__spec__``, which multiprocessing's spawn reads, ``__loader__``, ...) are put
+    back.  numpy's global ``RandomState``
     (``np.random.seed``) and Python's ``random`` are seeded again from the operating system,
     as in a new process: a seed one notebook set does not reach the next.  Imported modules
     stay imported.
@@ -485,6 +499,8 @@ def restore_kernel_state() -> None:
     shell = get_ipython()
     if shell is not None:
         shell.reset(new_session=True)
+        for name, value in state["dunders"].items():
+            shell.user_ns.setdefault(name, value)
         if state["xmode"]:
             shell.InteractiveTB.set_mode(state["xmode"])
     if "matplotlib.pyplot" in sys.modules:
