@@ -128,19 +128,6 @@ def qhull_facets(points) -> np.ndarray:
     return np.array(counts)
 
 
-def kernel_inputs(points, data):
-    """The arrays :func:`fracgrasp.grasping.engine.support_reach` builds for the kernel."""
-    G, n_c, V = points[0].shape[0], len(points), 1 + max(p.shape[1] for p in points)
-    P = np.zeros((G, n_c, V, 3))
-    for m, p in enumerate(points):
-        P[:, m, 1 : 1 + p.shape[1]] = p
-    E = max(len(e) for e in data.edges)
-    edges = np.zeros((n_c, E, 2), dtype=np.int64)
-    for m, e in enumerate(data.edges):
-        edges[m, : len(e)] = e
-    return P, edges, np.array([len(e) for e in data.edges], dtype=np.int64)
-
-
 def _pad(n):
     return -(-n // kernels.LANE) * kernels.LANE
 
@@ -151,7 +138,7 @@ def flop_counts(points, data, n_dirs: int, n_wrench: int):
     set_flops, dir_flops = engine.support_flops([p.shape[1] for p in points])
     n_sets = points[0].shape[0]
     model = (set_flops * n_sets + dir_flops * n_wrench) / n_wrench
-    P, edges, n_edges = kernel_inputs(points, data)
+    P, edges, n_edges = engine.planar_kernel_inputs(points, data)
     # compiled with numba; without it the same functions run as Python (slower, same counts)
     kept, facets, _ = kernels.planar_facets(P, edges, n_edges, SPAN_TOL)
     V = P.shape[2]

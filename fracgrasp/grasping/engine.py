@@ -57,6 +57,7 @@ __all__ = [
     "BatchWrenches",
     "fast_max_wrench",
     "max_wrench_batch",
+    "planar_kernel_inputs",
     "support_reach",
 ]
 
@@ -235,20 +236,27 @@ def _compiled_reach(points, D, data: SupportEdges) -> np.ndarray:
     does the planes, the flat-sum check, the facets and their maximum of every set whose
     contacts are planar (the computation of :func:`_planar_polar`, one set at a time, with no
     temporaries beyond its inputs, so in one call); the other sets take the numpy path."""
+    P, edges, n_edges = planar_kernel_inputs(points, data)
+    s, planar = kernels.planar_reach(P, edges, n_edges, np.ascontiguousarray(D), SPAN_TOL)
+    if not planar.all():
+        rest = ~planar
+        s[rest] = _numpy_reach([p[rest] for p in points], D[rest], data)
+    return s
+
+
+def planar_kernel_inputs(points, data: SupportEdges) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The arrays :func:`fracgrasp.grasping.kernels.planar_reach` takes for these sets: the points
+    ``(G, n_c, V, 3)`` with each contact's origin first (a shorter contact repeats it, which adds
+    no hull), each contact's edges padded to the longest ``(n_c, E, 2)``, and their counts."""
     G, n_c, V = points[0].shape[0], len(points), 1 + max(p.shape[1] for p in points)
-    P = np.zeros((G, n_c, V, 3))  # the origin first; a shorter contact repeats it (no new hull)
+    P = np.zeros((G, n_c, V, 3))
     for m, p in enumerate(points):
         P[:, m, 1 : 1 + p.shape[1]] = p
     E = max(len(e) for e in data.edges)
     edges = np.zeros((n_c, E, 2), dtype=np.int64)
     for m, e in enumerate(data.edges):
         edges[m, : len(e)] = e
-    n_edges = np.array([len(e) for e in data.edges], dtype=np.int64)
-    s, planar = kernels.planar_reach(P, edges, n_edges, np.ascontiguousarray(D), SPAN_TOL)
-    if not planar.all():
-        rest = ~planar
-        s[rest] = _numpy_reach([p[rest] for p in points], D[rest], data)
-    return s
+    return P, edges, np.array([len(e) for e in data.edges], dtype=np.int64)
 
 
 def _numpy_reach(points, D, data: SupportEdges) -> np.ndarray:
