@@ -112,18 +112,13 @@ def _pivot_rules(T, basis, bland: bool):
     col = T[rows, :R, j]
     rhs = T[rows, :R, C]
     art = basis < 0
-    big = np.abs(col) > PIVOT_TOL * np.maximum(np.abs(col).max(axis=1, keepdims=True), 1e-300)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        ratio = np.where(art & big, 0.0, np.where(~art & big & (col > 0), rhs / col, np.inf))
-    ratio = np.maximum(ratio, 0.0)
-    best = ratio.min(axis=1, keepdims=True)
-    tie = ratio <= best + 1e-12 * np.maximum(np.abs(best), 1.0)
+    tie, best = _ratio_ties(col, rhs, art)
     # among ties: artificials first (drive them out), then the largest pivot (stability) or,
     # under Bland's rule, the smallest basic index (no cycling)
     key = np.where(tie, basis if bland else -np.abs(col), np.inf)
     key = np.where(tie & art, -np.inf, key)
     i = np.argmin(key, axis=1)
-    status = np.where(~positive.any(axis=1), 1, np.where(np.isinf(best[:, 0]), 2, 0))
+    status = np.where(~positive.any(axis=1), 1, np.where(np.isinf(best), 2, 0))
     return j, i, status
 
 
@@ -541,17 +536,12 @@ def _bounded_chunk(Wr, A, b, d, sets, max_pivots):
         col = np.concatenate([y, rate], axis=1)
         val = np.concatenate([x, x_key], axis=1)
         art = np.concatenate([~basic_w, np.zeros((n, p), dtype=bool)], axis=1)
-        big = np.abs(col) > PIVOT_TOL * np.maximum(np.abs(col).max(axis=1, keepdims=True), 1e-300)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            ratio = np.where(art & big, 0.0, np.where(~art & big & (col > 0), val / col, np.inf))
-        ratio = np.maximum(ratio, 0.0)
-        best = ratio.min(axis=1, keepdims=True)
-        tie = ratio <= best + 1e-12 * np.maximum(np.abs(best), 1.0)
+        tie, best = _ratio_ties(col, val, art)
         basic = np.concatenate([wb, keys[:, :p]], axis=1)
         key = np.where(tie, basic if bland else -np.abs(col), np.inf)
         key = np.where(tie & art, -np.inf, key)
         i = np.argmin(key, axis=1)
-        status = np.where(optimal, 1, np.where(np.isinf(best[:, 0]), 2, 0))
+        status = np.where(optimal, 1, np.where(np.isinf(best), 2, 0))
         done = (status != 0) & alive
         if np.any(done):
             unb = done & (status == 2)
@@ -658,3 +648,16 @@ def _compiled_reach(Wr, index, lps, max_pivots):
     for k in bad:
         s[k] = _highs_one(Wr[index[k]], A[k], b[k], d[k])
     return s, int(bad.size)
+
+
+def _ratio_ties(col: np.ndarray, val: np.ndarray, art: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The ratio test of every LP of a batch: the rows ``(B, R)`` whose ratio ``val / col`` ties the
+    smallest, and that smallest ratio ``(B,)`` (inf: unbounded).  An artificial basic variable with
+    a usable pivot counts as ratio 0; a pivot below ``PIVOT_TOL`` of the column's largest entry is
+    not usable."""
+    big = np.abs(col) > PIVOT_TOL * np.maximum(np.abs(col).max(axis=1, keepdims=True), 1e-300)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = np.where(art & big, 0.0, np.where(~art & big & (col > 0), val / col, np.inf))
+    ratio = np.maximum(ratio, 0.0)
+    best = ratio.min(axis=1, keepdims=True)
+    return ratio <= best + 1e-12 * np.maximum(np.abs(best), 1.0), best[:, 0]
