@@ -60,13 +60,23 @@ browser:
 ## BLAS-deciding tests under another OpenBLAS core type.  Every step runs even when an earlier one
 ## failed (make -k), so one run shows every failure; make test fails if any step did.  The steps run
 ## two at a time (TEST_JOBS, the machine's two cores; each step's output whole when it ends, -Otarget)
-## and each prints its wall time ("[step: N s]").
+## and each prints its wall time and the clock when it ended ("[step: N s, ended HH:MM:SS]").
 ## make test-slow: the slow tier, the long cross-checks (the agreement study of 200 grasps, whole maps,
 ## batch runs, every hypothesis example), each of which has a representative in make test's default
 ## tier, under another OpenBLAS core type.  CI (.ci/run) runs make test, then make test-slow.
-# Longest first, so that two jobs end at about the same time: the notebooks (then the docs and their
-# pages), the unit tier, the round-off runs.
-TEST_STEPS := test-notebooks test-docs test-browser test-unit test-perturbed test-lab test-coretype-default lint
+# make test runs in three phases, two jobs at a time:
+#   1. the environment; then numba compiles the engine's loops (one core) while lint runs, and
+#      chromium is installed if it is missing;
+#   2. the notebooks (test-notebooks), two at a time, longest first;
+#   3. two lanes of about equal length, each its steps one after another: TEST_LANE_PAGES (the docs
+#      from phase 2's executed notebooks, then their pages in Chromium) and TEST_LANE_CHECKS.
+# The phases are explicit because make's own -j order is not: with every step in one make -j2, it
+# started Sphinx only after all the other steps had started, and the docs' chain (Sphinx, then
+# test-browser) ended alone on one core, 60 s after the rest.  The lanes' lengths are the steps'
+# seconds in a fresh-clone make test (each step prints its own); rebalance them when those change.
+TEST_LANE_PAGES := test-docs test-browser test-lab test-perturbed-2
+TEST_LANE_CHECKS := test-unit test-coretype-default test-perturbed-1
+TEST_STEPS := lint test-notebooks $(TEST_LANE_PAGES) $(TEST_LANE_CHECKS)
 TEST_JOBS ?= 2
 # Another CPU changes the last digits of every number (BLAS kernels, SIMD paths).  The physics
 # tests and notebook 09 run again with every MuJoCo input moved by 1e-9 relative under each seed of
@@ -92,12 +102,22 @@ CORETYPE_TESTS := tests/test_quality.py tests/test_max_wrench_continuity.py \
 	tests/test_bounded_simplex.py
 CORETYPE := OPENBLAS_CORETYPE=$(OTHER_CORETYPE) FRACGRASP_QUICK=1 OMP_NUM_THREADS=1
 # $(call timed,COMMAND): echo COMMAND, run it, print the step's wall time whatever it returns.
-timed = @t0=$$(date +%s); trap 'echo "[$@: $$(( $$(date +%s) - t0 )) s]"' EXIT; echo '$(1)'; $(1)
+timed = @t0=$$(date +%s); trap 'echo "[$@: $$(( $$(date +%s) - t0 )) s, ended $$(date +%T)]"' EXIT; echo '$(1)'; $(1)
 # The environment and the browser install at the same time (pip and apt-get both wait on the network),
-# then numba compiles the engine's loops once (numba-cache) before the steps start several processes.
+# then numba compiles the engine's loops once (numba-cache) before the steps start several processes;
+# lint needs neither, so it runs beside them.  Without the environment nothing else can run.
 test:
-	@$(MAKE) --no-print-directory -j2 numba-cache browser
-	@$(MAKE) --no-print-directory -k -j$(TEST_JOBS) -Otarget $(TEST_STEPS)
+	@status=0; \
+	$(MAKE) --no-print-directory -k -j$(TEST_JOBS) -Otarget numba-cache browser lint || status=1; \
+	test -f $(STAMP) || exit 1; \
+	$(MAKE) --no-print-directory -k -j$(TEST_JOBS) -Otarget test-notebooks || status=1; \
+	$(MAKE) --no-print-directory -k -j$(TEST_JOBS) test-lane-pages test-lane-checks || status=1; \
+	exit $$status
+
+test-lane-pages:
+	@$(MAKE) --no-print-directory -k -Otarget $(TEST_LANE_PAGES)
+test-lane-checks:
+	@$(MAKE) --no-print-directory -k -Otarget $(TEST_LANE_CHECKS)
 
 test-slow: numba-cache
 	@$(MAKE) --no-print-directory -k -j$(TEST_JOBS) -Otarget $(SLOW_STEPS)
@@ -157,7 +177,7 @@ $(addprefix unit-shard-,$(UNIT_SHARDS)): unit-shard-%: $(STAMP)
 
 # here, below the names they use (.PHONY expands its list where it stands); static pattern rules,
 # since make looks for no implicit rule of a phony target
-.PHONY: $(TEST_STEPS) $(SLOW_STEPS) $(addprefix test-perturbed-,$(PERTURB_SEEDS)) \
+.PHONY: $(TEST_STEPS) test-lane-pages test-lane-checks $(SLOW_STEPS) $(addprefix test-perturbed-,$(PERTURB_SEEDS)) \
 	$(addprefix unit-shard-,$(UNIT_SHARDS))
 
 ## make reproduce: execute every numbered notebook with papermill (outputs in build/), figures in figures/,
@@ -187,7 +207,7 @@ docs: docs-site
 docs-site: $(STAMP) $(DOCS_NOTEBOOKS)
 	rm -rf build/docs  # no page of a removed module or notebook survives
 	@t0=$$(date +%s); echo '$(SPHINX)'; $(SPHINX); echo $$? > build/docs-sphinx.status; \
-	echo "[sphinx: $$(( $$(date +%s) - t0 )) s]"
+	echo "[sphinx: $$(( $$(date +%s) - t0 )) s, ended $$(date +%T)]"
 
 build/docs-notebooks/%.ipynb: notebooks/%.ipynb $(PACKAGE_FILES) $(STAMP)
 	@mkdir -p $(@D)
