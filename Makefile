@@ -114,10 +114,14 @@ test:
 	$(MAKE) --no-print-directory -k -j$(TEST_JOBS) test-lane-pages test-lane-checks || status=1; \
 	exit $$status
 
+# A lane's steps one after another, in its order, each in its own make, every one even when an
+# earlier one failed.  (In one make, -k and a step still waiting on another's prerequisite let
+# make start the next step instead: it ran test-lab and test-perturbed-2 before test-browser.)
+lane = @status=0; for step in $(1); do $(MAKE) --no-print-directory -Otarget $$step || status=1; done; exit $$status
 test-lane-pages:
-	@$(MAKE) --no-print-directory -k -Otarget $(TEST_LANE_PAGES)
+	$(call lane,$(TEST_LANE_PAGES))
 test-lane-checks:
-	@$(MAKE) --no-print-directory -k -Otarget $(TEST_LANE_CHECKS)
+	$(call lane,$(TEST_LANE_CHECKS))
 
 test-slow: numba-cache
 	@$(MAKE) --no-print-directory -k -j$(TEST_JOBS) -Otarget $(SLOW_STEPS)
