@@ -22,11 +22,15 @@ at random heights and azimuths (seeded), Tomato M of Table 2 with random frictio
 * ``sphere CRS`` -- two of the tips on the CRS fingers (the §V.A Jacobian, |t| <= 3).
 
 Each ring map is 25 sites x 20 rolls x 20 azimuths; the engine computes it whole
-(``fracgrasp.grasping.engine.max_wrench_batch``, best of ``--repeat``), the baseline is one
+(``fracgrasp.grasping.engine.max_wrench_batch``), the baseline is one
 ``scipy.optimize.linprog`` (HiGHS) per candidate and direction through
-``fracgrasp.max_wrench``, on the first ``--lp-subset`` candidates, scaled linearly to the map
-(the output says so).  Times are CPU time (``time.process_time``, all threads), so that
-another process on the shared cores slows neither side of a ratio.  Answers are compared on every candidate the baseline solved, and the
+``fracgrasp.max_wrench``, on ``--lp-subset`` candidates spread evenly over the map, scaled
+linearly to it (the output says so).  Both sides run in ``--repeat`` interleaved rounds (the
+engine on each path, then HiGHS on the sample), and each keeps its best: the engine its best
+round, HiGHS its best round per candidate (so a neighbour's burst on the shared cores, or the
+machine's speed changing between cases, meets both sides of a ratio alike); the spread of
+HiGHS's round totals (largest / smallest) and the load are printed beside each case.  Times are
+CPU time (``time.process_time``).  Answers are compared on every candidate the baseline solved, and the
 engine runs twice, with its compiled loops (numba, :mod:`fracgrasp.grasping.kernels`) and
 without (``FRACGRASP_NUMBA=0``, the pure numpy path), whose answers are compared too (to 1e-9
 relative; on the simplex cases the two paths run different simplexes: the compiled tableau,
@@ -152,79 +156,111 @@ def case_batch(name: str):
     return grasps, R, t, comp
 
 
-def _engine(grasps, R, t, comp, repeat: int, compiled: bool):
-    """Best time of ``repeat`` engine runs on one path (compiled loops or numpy), and its answer."""
+def _engine_once(grasps, R, t, comp, compiled: bool):
+    """CPU seconds of one engine run on one path (compiled loops or numpy), and its answer."""
     old = os.environ.get(kernels.ENV_SWITCH)
     os.environ[kernels.ENV_SWITCH] = "1" if compiled else "0"
     try:
-        times = []
-        for _ in range(repeat):
-            t0 = time.process_time()
-            res = max_wrench_batch(grasps, (R, t), TASKS, comp)
-            times.append(time.process_time() - t0)
+        t0 = time.process_time()
+        res = max_wrench_batch(grasps, (R, t), TASKS, comp)
+        return time.process_time() - t0, res
     finally:
         if old is None:
             os.environ.pop(kernels.ENV_SWITCH)
         else:
             os.environ[kernels.ENV_SWITCH] = old
-    return min(times), times, res
+
+
+def lp_sample(n_cand: int, lp_subset: int) -> np.ndarray:
+    """The candidates HiGHS solves: ``lp_subset`` of the ``n_cand`` spread evenly over the map
+    (flat index grasp * N + placement), so that no one site, roll or placement stands for all."""
+    k = min(lp_subset, n_cand)
+    return np.unique(np.linspace(0, n_cand - 1, k).round().astype(np.int64))
+
+
+def _highs_once(grasps, R, t, comp, sample) -> tuple[np.ndarray, np.ndarray]:
+    """CPU seconds of one HiGHS LP per direction on each sampled candidate, and their answers."""
+    N = R.shape[1]
+    secs, ref = np.empty(len(sample)), np.empty((len(sample), len(TASKS)))
+    for k, flat in enumerate(sample):
+        g, j = divmod(int(flat), N)
+        t0 = time.process_time()
+        gk = grasps[g].moved(R[g, j], t[g, j])
+        prog = fg.force_program(gk)
+        ref[k] = [fg.max_wrench(gk, d, comp, program=prog).value for d in TASKS]
+        secs[k] = time.process_time() - t0
+    return secs, ref
 
 
 def run_case(name: str, repeat: int, lp_subset: int) -> dict:
+    """One case in ``repeat`` interleaved rounds (engine on each path, then HiGHS on the sample,
+    so a change of the machine's speed meets every side alike): each engine's best round, and
+    HiGHS's best round per candidate, summed and scaled to the map."""
     grasps, R, t, comp = case_batch(name)
     N = R.shape[1]
-    paths = [True, False] if kernels.available() else [False]
-    runs = {c: _engine(grasps, R, t, comp, repeat, c) for c in paths}
-    t_fast, times, res = runs[paths[0]]
     n_cand = len(grasps) * N
-    done, ref, got = 0, [], []
-    t0 = time.process_time()
-    for g, grasp in enumerate(grasps):
-        for j in range(N):
-            if done >= lp_subset:
-                break
-            gk = grasp.moved(R[g, j], t[g, j])
-            prog = fg.force_program(gk)
-            ref.append([fg.max_wrench(gk, d, comp, program=prog).value for d in TASKS])
-            got.append(res.values[g, j])
-            done += 1
-    t_lp = time.process_time() - t0
-    ref, got = np.array(ref), np.array(got)
+    paths = [True, False] if kernels.available() else [False]
+    for c in paths:  # compile / warm each path's code outside the timed rounds
+        _engine_once(grasps, R[:, :10], t[:, :10], comp, c)
+    sample = lp_sample(n_cand, lp_subset)
+    best = {c: math.inf for c in paths}
+    times: dict = {c: [] for c in paths}
+    res: dict = {}
+    lp_secs, lp_rounds = np.full(len(sample), math.inf), []
+    for _ in range(max(repeat, 1)):
+        for c in paths:
+            dt, res[c] = _engine_once(grasps, R, t, comp, c)
+            times[c].append(dt)
+            best[c] = min(best[c], dt)
+        secs, ref = _highs_once(grasps, R, t, comp, sample)
+        lp_secs = np.minimum(lp_secs, secs)
+        lp_rounds.append(float(secs.sum()))
+    fast = paths[0]
+    got = res[fast].values.reshape(n_cand, len(TASKS))[sample]
     rel = float(np.max(np.abs(got - ref) / np.maximum(np.abs(ref), 1e-12)))
-    t_lp_full = t_lp * n_cand / done
-    a, b = runs[paths[0]][2].values, runs[paths[-1]][2].values
+    got_np = res[False].values.reshape(n_cand, len(TASKS))[sample]
+    rel = max(rel, float(np.max(np.abs(got_np - ref) / np.maximum(np.abs(ref), 1e-12))))
+    t_lp = float(lp_secs.sum())
+    t_lp_full = t_lp * n_cand / len(sample)
+    a, b = res[fast].values, res[False].values
     paths_rel = float(np.max(np.abs(a - b) / np.maximum(np.abs(b), 1e-12)))
     return dict(
         name=name,
-        method=res.method,
-        method_numpy=runs[False][2].method,
-        fallback=res.n_fallback,
+        method=res[fast].method,
+        method_numpy=res[False].method,
+        fallback=res[fast].n_fallback,
         n=n_cand,
-        t_fast=t_fast,
-        t_numpy=runs[False][0],
-        times=times,
-        n_lp=done,
+        t_fast=best[fast],
+        t_numpy=best[False],
+        times=times[fast],
+        n_lp=len(sample),
         t_lp=t_lp,
         t_lp_full=t_lp_full,
-        ratio=t_lp_full / t_fast,
-        ratio_numpy=t_lp_full / runs[False][0],
+        lp_spread=max(lp_rounds) / min(lp_rounds),
+        ratio=t_lp_full / best[fast],
+        ratio_numpy=t_lp_full / best[False],
         rel=rel,
         paths_rel=paths_rel,
+        load=os.getloadavg()[0],
     )
 
 
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--cases", default=",".join(CASES), help="comma-separated case names")
-    ap.add_argument("--repeat", type=int, default=2, help="engine repetitions (best kept)")
-    ap.add_argument("--lp-subset", type=int, default=1000, help="HiGHS on the first N candidates")
+    ap.add_argument(
+        "--repeat", type=int, default=2, help="interleaved rounds of every side (best kept)"
+    )
+    ap.add_argument(
+        "--lp-subset", type=int, default=1000, help="HiGHS on N candidates spread over the map"
+    )
     args = ap.parse_args(argv)
     print(f"load average before: {os.getloadavg()[0]:.2f} (1 min) on {os.cpu_count()} cores")
     print(f"compiled loops (numba): {'yes' if kernels.enabled() else 'no'}")
     head = (
         f"{'case':<16} {'method':<8} {'engine s':>9} {'method np':<9} {'numpy s':>8} "
         f"{'HiGHS s':>8} {'ratio':>6} {'ratio np':>8} {'diff HiGHS':>10} {'diff paths':>10} "
-        f"{'fallbacks':>9}"
+        f"{'fallbacks':>9} {'HiGHS spread':>12} {'load':>5}"
     )
     print(head)
     worst, worst_paths, rows = 0.0, 0.0, []
@@ -236,7 +272,8 @@ def main(argv=None) -> None:
         print(
             f"{r['name']:<16} {r['method']:<8} {r['t_fast']:9.3f} {r['method_numpy']:<9} "
             f"{r['t_numpy']:8.3f} {r['t_lp_full']:8.1f} {r['ratio']:5.0f}x {r['ratio_numpy']:7.0f}x "
-            f"{r['rel']:10.1e} {r['paths_rel']:10.1e} {r['fallback']:9d}",
+            f"{r['rel']:10.1e} {r['paths_rel']:10.1e} {r['fallback']:9d} "
+            f"{r['lp_spread']:11.2f}x {r['load']:5.1f}",
             flush=True,
         )
     slow = min(rows, key=lambda r: r["ratio"])
@@ -245,8 +282,9 @@ def main(argv=None) -> None:
     print(
         f"slowest relative to HiGHS, {path}: {slow['name']} ({slow['ratio']:.0f}x, method "
         f"{slow['method']}); numpy path: {slow_np['name']} ({slow_np['ratio_numpy']:.0f}x, "
-        f"method {slow_np['method_numpy']}); HiGHS on the first {args.lp_subset} candidates x 3 "
-        f"of each case, scaled to all; engine times best of {args.repeat}; CPU seconds"
+        f"method {slow_np['method_numpy']}); HiGHS on {args.lp_subset} candidates x 3 spread over "
+        f"each case, best of {args.repeat} interleaved rounds per candidate, scaled to all; "
+        f"engine times best of the same rounds; CPU seconds"
     )
     print(f"load average after: {os.getloadavg()[0]:.2f} (1 min)")
     print(f"largest relative difference between the numba and numpy paths: {worst_paths:.1e}")

@@ -131,3 +131,14 @@ def test_closed_form_twist_of_an_antipodal_pair():
         s, n = simplex_reach(prog.W[None, 3:], prog.A_ub, prog.b_ub, np.array([[0, 0, 1.0]]))
         assert n == 0
         np.testing.assert_allclose(s[0], 2 * mu * f * rho, rtol=1e-12)
+
+
+def test_crash_order_is_a_stable_sort():
+    """The crash's ``K`` best generators by objective (argmax passes) are a stable argsort's
+    first ``K``: largest first, ties by index (integer objectives: many ties)."""
+    rng = np.random.default_rng(5)
+    for K, m in [(1, 4), (6, 90), (15, 45), (20, 30)]:
+        c = rng.integers(-3, 4, size=(80, m)).astype(float)
+        np.testing.assert_array_equal(
+            simplex._best_first(c, K), np.argsort(-c, axis=1, kind="stable")[:, :K]
+        )

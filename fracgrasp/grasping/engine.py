@@ -374,14 +374,20 @@ def _placed_directions(R, t, D, rows, metric):
 def _row_matrices(X, gidx, t_c, rows, metric):
     """Prescribed rows ``(S, r, m)`` of wrench matrices ``X`` (G, 6, m) at O (``W`` of each grasp's
     program, or its ``G``) of each LP's grasp at its placement, metric applied."""
-    W = X[gidx]
-    if len(rows) == 6:
-        out = W
-    elif rows[0] == 3:
-        out = W[:, 3:] + np.swapaxes(_cross(t_c[:, None, :], np.swapaxes(W[:, :3], 1, 2)), 1, 2)
-    else:
-        out = W[:, :3]
-    return out * metric[None, :, None]
+    if len(rows) == 6 or rows[0] != 3:
+        return X[gidx][:, rows] * metric[None, :, None]
+    # moments about the placement: m + t_c x f, row by row (no (S, m, 3) temporaries), from one
+    # broadcast grasp when the sets share it (a sphere's random placements)
+    W = X[gidx[:1]] if np.all(gidx == gidx[0]) else X[gidx]
+    f, t = W[:, :3], t_c[:, :, None]
+    out = np.empty((len(gidx), 3, X.shape[2]))
+    for a, (u, v) in enumerate(((1, 2), (2, 0), (0, 1))):
+        row = out[:, a]
+        np.multiply(t[:, u], f[:, v], out=row)
+        row -= t[:, v] * f[:, u]
+        row += W[:, 3 + a]
+        row *= metric[a]
+    return out
 
 
 def _set_keys(t_c, rows, gidx):

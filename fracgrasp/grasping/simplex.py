@@ -390,15 +390,7 @@ def _bounded_prices(X, cols, set_of, F, inv=None):
     g = np.einsum("bir,bi->br", X, pim)  # c - pi . a of every column
     gk = np.einsum("bip,bi->bp", Xk, pim)  # the keys' (the dummy's 0)
     n_var = C - R - 1
-    m = n_var - p
-    rc = np.empty((n, n_var))
-    if m % p == 0 and np.array_equal(set_of[:m], np.repeat(np.arange(p), m // p)):
-        np.subtract(
-            g[:, :m].reshape(n, p, m // p), gk[:, :p, None], out=rc[:, :m].reshape(n, p, m // p)
-        )
-    else:
-        np.subtract(g[:, :m], gk[:, set_of[:m]], out=rc[:, :m])
-    np.subtract(g[:, m:n_var], gk[:, :p], out=rc[:, m:])
+    rc = np.subtract(g[:, :n_var], np.take(gk, set_of[:n_var], axis=1))  # take: 1.5x a gather
     return inv, x, rc
 
 
@@ -413,7 +405,7 @@ def _crash(X, basis, set_of, m):
     B, R1, _ = X.shape
     R = R1 - 1
     K = min(m, 3 * R)
-    order = np.argsort(-X[:, R, :m], axis=1, kind="stable")[:, :K]
+    order = _best_first(X[:, R, :m], K)
     flat = X.reshape(-1)
     base = (np.arange(B) * X[0].size)[:, None, None] + (np.arange(R1) * X.shape[2])[None, :, None]
     cand = flat[base[:, :R] + order[:, None, :]]  # (B, R, K)
@@ -444,11 +436,27 @@ def _crash(X, basis, set_of, m):
     return inv
 
 
+def _best_first(c: np.ndarray, K: int) -> np.ndarray:
+    """Indices of the ``K`` largest entries of each row of ``c`` (B, m), largest first, ties by
+    index (a stable argsort of ``-c``): ``K`` passes of argmax, each masking its pick, which
+    cost a tenth of the row sort for the crash's ``K = 3 R`` of up to 15."""
+    if K > 16:
+        return np.argsort(-c, axis=1, kind="stable")[:, :K]
+    work = np.array(c, dtype=float)
+    out = np.empty((c.shape[0], K), dtype=np.int64)
+    at = np.arange(c.shape[0]) * c.shape[1]
+    flat = work.reshape(-1)
+    for k in range(K):
+        out[:, k] = np.argmax(work, axis=1)
+        flat[at + out[:, k]] = -np.inf
+    return out
+
+
 def _entering(rc, wb, n_var):
     """Dantzig's entering column of each tableau, its reduced cost and the zero tolerance
     (``rc`` is overwritten with ``-inf`` on the working basic variables)."""
     n = rc.shape[0]
-    lo = rc.min(axis=1)
+    lo = rc[np.arange(n), np.argmin(rc, axis=1)]  # argmin and a gather: 4x a row's min
     rc.reshape(-1)[(np.arange(n)[:, None] * n_var + wb)[wb < n_var]] = -np.inf
     j = np.argmax(rc, axis=1)
     hi = rc[np.arange(n), j]
@@ -546,7 +554,12 @@ def _bounded_chunk(Wr, A, b, d, sets, max_pivots):
         if np.any(done):
             unb = done & (status == 2)
             s[open_[unb]], certified[open_[unb]] = math.inf, True
-            pending |= done & (status == 1)  # certified together, when they are dropped
+            if R <= 2:  # these prices came from a fresh inverse: certify them now
+                k = np.nonzero(done & (status == 1))[0]
+                sol = (X[k, R], wb[k], keys[k], x[k], x_key[k], hi[k], tol[k])
+                _bounded_record((s, certified), open_[k], sol, scale)
+            else:  # certified together, with a fresh inverse, when they are dropped
+                pending |= done & (status == 1)
             alive &= ~done
             last = not alive.any()
             if last or 8 * np.count_nonzero(~alive) >= alive.size:
@@ -607,10 +620,20 @@ def _bounded_finish(out, state, opt, where):
     _, hi, tol = _entering(rc, wb, n_var)
     in_set = cols[2][:, :, None] == np.arange(p)
     x_key = F - np.einsum("br,brp->bp", x, in_set.astype(float))
-    lps = open_[opt]
-    c = X[:, R]
+    _bounded_record(out, open_[opt], (X[:, R], wb, keys, x, x_key, hi, tol), scale)
+
+
+def _bounded_record(out, lps, sol, scale):
+    """``s`` and the certificate of the optimal LPs ``lps`` from their final basis: ``sol`` is
+    their objective row ``c``, working basis, keys, basic and key values, largest reduced cost
+    and its zero tolerance (:func:`_entering`), all from a basis inverse fresh from the data."""
+    s, certified = out
+    c, wb, keys, x, x_key, hi, tol = sol
+    if not lps.size:
+        return
+    n_var = c.shape[1] - wb.shape[1] - 1
     cb = np.take_along_axis(c, wb, axis=1)
-    ck = np.take_along_axis(c, keys[:, :p], axis=1)
+    ck = np.take_along_axis(c, keys[:, : x_key.shape[1]], axis=1)
     s[lps] = np.einsum("br,br->b", cb, x) + np.einsum("bp,bp->b", ck, x_key)
     tol_x = 1e-9 * scale[lps][:, None]
     art = wb >= n_var
