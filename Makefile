@@ -11,7 +11,7 @@ LINT_PATHS := fracgrasp tests notebooks benchmarks docs $(wildcard tools)
 # The docs show each notebook as executed under the small-work switch; a copy is
 # re-executed when its notebook, the package or the data change.  Sphinx rereads every page
 # (-E): pages that include README.md and the like would otherwise go stale.
-DOCS_NOTEBOOKS := $(patsubst notebooks/%,build/docs-notebooks/%,$(NOTEBOOKS))
+DOCS_EXECUTED := build/docs-notebooks/.executed
 PACKAGE_FILES := $(shell find fracgrasp -name "*.py" -not -path "*/__pycache__/*") $(shell find data -type f 2>/dev/null)
 SPHINX := $(PY) -m sphinx -b html -E -W --keep-going -q -d build/docs-doctrees docs build/docs
 # JupyterLab refuses to start as root without --allow-root; root is the usual user in containers.
@@ -150,9 +150,8 @@ test-unit: $(STAMP)
 	$(call timed,FRACGRASP_QUICK=1 OMP_NUM_THREADS=1 $(PY) -m pytest tests fracgrasp --doctest-modules -m "not browser and not slow")
 
 # Each notebook runs once, into build/docs-notebooks: that it ran is the check, and its executed
-# copy is the docs page (a copy is rerun only when its notebook, the package or the data changed).
-# 09 first: the longest, by far.
-test-notebooks: $(filter %/09_physics_check.ipynb,$(DOCS_NOTEBOOKS)) $(DOCS_NOTEBOOKS)
+# copy is the docs page.
+test-notebooks: $(DOCS_EXECUTED)
 	@echo "every numbered notebook ran (quick mode) into build/docs-notebooks"
 
 test-docs: docs
@@ -208,14 +207,21 @@ docs: docs-site
 	@echo "documentation site: build/docs/index.html"
 
 # sphinx's exit status is kept, so that test-browser checks the pages that a warning did not stop
-docs-site: $(STAMP) $(DOCS_NOTEBOOKS)
+docs-site: $(STAMP) $(DOCS_EXECUTED)
 	rm -rf build/docs  # no page of a removed module or notebook survives
 	@t0=$$(date +%s); echo '$(SPHINX)'; $(SPHINX); echo $$? > build/docs-sphinx.status; \
 	echo "[sphinx: $$(( $$(date +%s) - t0 )) s, ended $$(date +%T)]"
 
-build/docs-notebooks/%.ipynb: notebooks/%.ipynb $(PACKAGE_FILES) $(STAMP)
+# The notebooks run in one process, TEST_JOBS at a time, longest first, in warm kernels (the stack
+# imported once a worker, not once a notebook); after a change only the notebooks whose copy is out
+# of date: all of them when the package, the data or the environment changed ($? holds one of
+# them), else the notebooks edited since the last complete run.  A run with a failure leaves the
+# stamp as it was, so the next run executes the same notebooks again.
+$(DOCS_EXECUTED): $(NOTEBOOKS) $(PACKAGE_FILES) $(STAMP)
 	@mkdir -p $(@D)
-	FRACGRASP_QUICK=1 $(PY) docs/run_notebook.py $< $@
+	FRACGRASP_QUICK=1 $(PY) docs/run_notebooks.py --workers $(TEST_JOBS) $(@D) \
+	  $(if $(filter-out $(NOTEBOOKS),$?),$(NOTEBOOKS),$?)
+	@touch $@
 
 ## make lab: JupyterLab on notebooks/ (as root too); e.g. make lab LAB_ARGS="--ip=0.0.0.0 --no-browser"
 lab: $(STAMP)

@@ -26,7 +26,7 @@ import sys
 import threading
 import time
 import warnings
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -251,7 +251,11 @@ class ReproduceFailed(RuntimeError):
 
 
 def reproduce(
-    out_dir: Path | None = None, workers: int = 1, warm: bool | None = None
+    out_dir: Path | None = None,
+    workers: int = 1,
+    warm: bool | None = None,
+    notebooks: Sequence[Path] | None = None,
+    cell_timeout: float = REPRODUCE_CELL_TIMEOUT_S,
 ) -> list[Path]:
     """Run every numbered notebook; executed copies go to ``build/notebooks``.
 
@@ -269,23 +273,27 @@ def reproduce(
     (:func:`notebooks_imports`) and is put back before each as a fresh kernel would be;
     a notebook that fails drops the kernel (the next gets a new one).  Else each notebook
     gets a fresh kernel (:func:`run_notebook`).  None: :data:`REPRODUCE_WARM`.
+
+    ``notebooks``: these instead of every numbered notebook (``make docs`` runs those whose
+    executed copy is out of date, ``docs/run_notebooks.py``).  ``cell_timeout`` (s) bounds
+    each cell (:data:`REPRODUCE_CELL_TIMEOUT_S` at full size).
     """
     if workers < 1:
         raise ValueError(f"workers must be at least 1, got {workers}")
     out_dir = Path(out_dir) if out_dir is not None else paths.BUILD / "notebooks"
-    nbs = numbered_notebooks()
+    nbs = numbered_notebooks() if notebooks is None else [Path(nb) for nb in notebooks]
     if warm is None:
         warm = REPRODUCE_WARM
     imports = notebooks_imports(nbs) if warm else None
     if workers == 1:
-        runs = {nb: _reproduce_one(nb, out_dir, imports) for nb in nbs}
+        runs = {nb: _reproduce_one(nb, out_dir, imports, cell_timeout) for nb in nbs}
         close_warm_kernels()
     else:
         from concurrent.futures import ProcessPoolExecutor
 
         with ProcessPoolExecutor(max_workers=workers) as pool:
             futures = {
-                nb: pool.submit(_reproduce_one, nb, out_dir, imports)
+                nb: pool.submit(_reproduce_one, nb, out_dir, imports, cell_timeout)
                 for nb in run_order(nbs, out_dir)
             }
             runs = {nb: futures[nb].result() for nb in nbs}
@@ -315,7 +323,9 @@ def _figures_done(nbs: list[Path], out_dir: Path) -> list[Path]:
     return [out_dir / nb.name for nb in nbs]
 
 
-def _reproduce_one(nb: Path, out_dir: Path, imports: str | None) -> tuple[float, str | None]:
+def _reproduce_one(
+    nb: Path, out_dir: Path, imports: str | None, cell_timeout: float
+) -> tuple[float, str | None]:
     """One notebook of :func:`reproduce`: ``(seconds, None)``, or ``(seconds, the error in one
     line)`` after printing that line once.  ``imports``: in this process's warm kernel for them
     (:func:`run_in_warm_kernel`), else (None) in a fresh kernel."""
@@ -323,12 +333,10 @@ def _reproduce_one(nb: Path, out_dir: Path, imports: str | None) -> tuple[float,
     print(f"running {nb.name} ...", flush=True)
     try:
         if imports is None:
-            run_notebook(nb, out_dir / nb.name, timeout=REPRODUCE_CELL_TIMEOUT_S)
+            run_notebook(nb, out_dir / nb.name, timeout=cell_timeout)
         else:
             _close_kernels_at_worker_exit()
-            run_in_warm_kernel(
-                nb, out_dir / nb.name, timeout=REPRODUCE_CELL_TIMEOUT_S, imports=imports
-            )
+            run_in_warm_kernel(nb, out_dir / nb.name, timeout=cell_timeout, imports=imports)
     except Exception as exc:  # papermill raises PapermillExecutionError with the cell
         took = time.perf_counter() - start
         error = failure_in_words(exc)
@@ -1010,6 +1018,38 @@ _OFFLINE_TEMPLATE = """{%- extends 'index.html.j2' -%}
 """
 
 
+_EXPORTERS = threading.local()
+"""Each thread's HTML exporters by ``show_code``: a new exporter compiles its Jinja templates
+again (~90 ms a report); one exporter renders any number of notebooks alike (nbconvert's own
+command reuses one), and one a thread keeps two batch threads off each other's filters."""
+
+
+def _html_exporter(show_code: bool):
+    """This thread's exporter for :func:`notebook_to_html` (made on first use)."""
+    made = _EXPORTERS.__dict__.setdefault("by_show_code", {})
+    if show_code not in made:
+        from nbconvert import HTMLExporter
+        from traitlets.config import Config
+
+        config = Config()
+        # The template's how-to-use notes are for people editing the template, not for readers.
+        config.TagRemovePreprocessor.remove_cell_tags = (
+            "template-note",
+            "papermill-error-cell-tag",
+        )
+        config.TagRemovePreprocessor.enabled = True
+        exporter = HTMLExporter(
+            config=config,
+            template_name="lab",
+            exclude_input=not show_code,
+            exclude_input_prompt=True,
+            exclude_output_prompt=True,
+        )
+        exporter.raw_template = _OFFLINE_TEMPLATE
+        made[show_code] = exporter
+    return made[show_code]
+
+
 def notebook_to_html(notebook: Path, output: Path, *, show_code: bool = False) -> Path:
     """Export an executed notebook as one self-contained HTML file that opens offline.
 
@@ -1020,26 +1060,13 @@ def notebook_to_html(notebook: Path, output: Path, *, show_code: bool = False) -
     A report that failed ends at the failing cell, with its error.
     """
     import nbformat
-    from nbconvert import HTMLExporter
-    from traitlets.config import Config
 
     nb = nbformat.read(str(notebook), as_version=4)
     # A report that stopped shows where and why (report_stage's message and the error);
     # the sections it never reached are left out, and so is papermill's banner, which
     # points at a code cell the reader cannot see.
     nb.cells = [c for c in nb.cells if c.metadata.get("papermill", {}).get("status") != "pending"]
-    config = Config()
-    # The template's how-to-use notes are for people editing the template, not for readers.
-    config.TagRemovePreprocessor.remove_cell_tags = ("template-note", "papermill-error-cell-tag")
-    config.TagRemovePreprocessor.enabled = True
-    exporter = HTMLExporter(
-        config=config,
-        template_name="lab",
-        exclude_input=not show_code,
-        exclude_input_prompt=True,
-        exclude_output_prompt=True,
-    )
-    exporter.raw_template = _OFFLINE_TEMPLATE
+    exporter = _html_exporter(show_code)
     # the page's title: the crop's name (papermill's parameters), else the file's, not "Notebook"
     name = nb.metadata.get("papermill", {}).get("parameters", {}).get("crop_name")
     body, _ = exporter.from_notebook_node(nb, {"metadata": {"name": name or Path(output).stem}})
