@@ -228,33 +228,34 @@ def simplex_reach(Wr, A, b, d, max_pivots: int = MAX_PIVOTS, index=None) -> tupl
     Wr = np.asarray(Wr, dtype=float)
     if index is not None and kernels.enabled():
         return _compiled_reach(Wr, np.asarray(index, dtype=np.int64), (A, b, d), max_pivots)
-    if index is not None:
-        Wr = Wr[np.asarray(index)]
-    B, r, m = Wr.shape
+    # the numpy paths gather each chunk's rows when they solve it (not the batch's at once)
+    index = np.arange(len(Wr)) if index is None else np.asarray(index, dtype=np.int64)
+    B, (r, m) = len(index), Wr.shape[1:]
     A = np.broadcast_to(np.asarray(A, dtype=float), (B,) + np.shape(A)[-2:])
     b = np.broadcast_to(np.asarray(b, dtype=float), (B, A.shape[1]))
     d = np.asarray(d, dtype=float).reshape(B, r)
     out = np.full(B, np.nan)
     if kernels.enabled():
-        return _compiled_reach(Wr, np.arange(B), (A, b, d), max_pivots)
+        return _compiled_reach(Wr, index, (A, b, d), max_pivots)
     sets = _gub_sets(A)
     if sets is not None:
-        return _bounded_reach(Wr, (A, b, d), sets, max_pivots)
+        return _bounded_reach((Wr, index), (A, b, d), sets, max_pivots)
     per_lp = (r + A.shape[1]) * (m + A.shape[1] + 1) * 3
     step = max(1, CHUNK_ELEMENTS // per_lp)
     n_fb = 0
     for lo in range(0, B, step):
         sl = slice(lo, min(B, lo + step))
-        out[sl], k = _simplex_chunk(Wr[sl], A[sl], b[sl], d[sl], max_pivots)
+        out[sl], k = _simplex_chunk(Wr[index[sl]], A[sl], b[sl], d[sl], max_pivots)
         n_fb += k
     return out, n_fb
 
 
-def _bounded_reach(Wr, lps, sets, max_pivots):
+def _bounded_reach(rows, lps, sets, max_pivots):
     """:func:`simplex_reach` on the numpy path for per-contact normal limits
-    (:func:`_bounded_chunk`), HiGHS for every LP it does not certify."""
+    (:func:`_bounded_chunk`), HiGHS for every LP it does not certify; ``rows = (Wr, index)``."""
+    Wr, index = rows
     A, b, d = lps
-    B, r, m = Wr.shape
+    B, (r, m) = len(index), Wr.shape[1:]
     per_lp = r * (m + b.shape[1] + r)
     step = max(1, BOUNDED_CHUNK // per_lp)
     out = np.full(B, np.nan)
@@ -263,10 +264,10 @@ def _bounded_reach(Wr, lps, sets, max_pivots):
         sl = slice(lo, min(B, lo + step))
         with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
             # a singular basis gives nan/inf values, which the certificate rejects (HiGHS then)
-            out[sl], ok = _bounded_chunk(Wr[sl], A[sl], b[sl], d[sl], sets, max_pivots)
+            out[sl], ok = _bounded_chunk(Wr[index[sl]], A[sl], b[sl], d[sl], sets, max_pivots)
         bad = np.nonzero(~ok)[0] + lo
         for k in bad:
-            out[k] = _highs_one(Wr[k], A[k], b[k], d[k])
+            out[k] = _highs_one(Wr[index[k]], A[k], b[k], d[k])
         n_fb += bad.size
     return out, n_fb
 
