@@ -26,7 +26,9 @@ from hypothesis import settings  # noqa: E402
 
 import fracgrasp as fg  # noqa: E402
 from fracgrasp.core import paths  # noqa: E402
+from fracgrasp.friction.rigsim import RIG_LOG_DIR  # noqa: E402
 from fracgrasp.reports.batch import code_fingerprint  # noqa: E402
+from fracgrasp.robots import models as robots  # noqa: E402
 
 # Property tests run the same examples on every machine (CI included): a
 # failure is then reproducible from the commit alone, and a busy 2-core
@@ -118,6 +120,22 @@ def wood_section():
 def tomato_section():
     """Tomato stem, radius 1.5 mm."""
     return fg.paper_section("tomato")
+
+
+@pytest.fixture(scope="session")
+def shipped_rig_logs():
+    """The shipped rig logs (``data/rig_logs``) and their sliding table, read once a session
+    (~0.6 s; test_plots and test_rigsim read the same files).  Module fixtures shared them
+    before, so no test changes them."""
+    logs = fg.load_rig_logs(RIG_LOG_DIR)
+    return logs, fg.sliding_table(logs)
+
+
+@pytest.fixture(scope="session")
+def panda_robot():
+    """The Franka Panda of ``example-robot-data`` with its contact frames (``load_panda``), loaded
+    once a session (~0.65 s of CPU; test_robots and test_grippers use it, and read it only)."""
+    return robots.load_panda()
 
 
 COMPUTED = Path(os.environ.get("FRACGRASP_TEST_CACHE") or paths.BUILD / "test-cache")

@@ -54,9 +54,9 @@ def test_crs_file_gives_the_hard_coded_lwr_J_T_and_limits():
     assert T.ravel().tolist() == [1.0, -1.0]
 
 
-def test_panda_file_gives_the_hard_coded_panda_J_T_and_limits():
+def test_panda_file_gives_the_hard_coded_panda_J_T_and_limits(panda_robot):
     spec = gr.load_gripper("panda")
-    _same_hand(gr.gripper_robot(spec), rb.load_panda())
+    _same_hand(gr.gripper_robot(spec), panda_robot)
     assert spec.force_limit_N == GRIPPER_FORCE_LIMITS_N["panda"] == 70.0
 
 

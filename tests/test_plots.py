@@ -21,7 +21,6 @@ from fracgrasp.crop import models  # noqa: E402
 from fracgrasp.crop import table as crops  # noqa: E402
 from fracgrasp.experiment.failurelogs import load_failure_log  # noqa: E402
 from fracgrasp.experiment.feasibility import FeasibilityStudy  # noqa: E402
-from fracgrasp.friction.rigsim import RIG_LOG_DIR  # noqa: E402
 from fracgrasp.harvest import plan as harvest  # noqa: E402
 from fracgrasp.reports import plots  # noqa: E402
 from fracgrasp.scene.collisions import CandidateFilter  # noqa: E402
@@ -241,9 +240,8 @@ def test_feasibility_maps_draw_one_panel_per_object_of_the_robot():
 
 
 @pytest.fixture(scope="module")
-def rig():
-    logs = fg.load_rig_logs(RIG_LOG_DIR)
-    return logs, fg.sliding_table(logs)
+def rig(shipped_rig_logs):
+    return shipped_rig_logs
 
 
 def test_rig_traces_shade_the_steady_part_and_draw_the_tangential_norm(rig):

@@ -13,7 +13,7 @@ from scipy import stats
 from fracgrasp.core import paper
 from fracgrasp.friction.anisotropic import AnisotropicFriction, load_friction_table
 from fracgrasp.friction.identification import FitOptions, fit_friction, validate_friction
-from fracgrasp.friction.riglogs import RigLog, load_rig_log, load_rig_logs, sliding_table
+from fracgrasp.friction.riglogs import RigLog, load_rig_log, sliding_table
 from fracgrasp.friction.rigsim import (
     CHATTER_PARAMETERS,
     EXTRA_VALIDATION_DIRECTION_DEG,
@@ -94,8 +94,8 @@ def test_shipped_logs_are_small_and_complete():
 
 
 @pytest.fixture(scope="module")
-def shipped_table():
-    return sliding_table(load_rig_logs(RIG_LOG_DIR))
+def shipped_table(shipped_rig_logs):
+    return shipped_rig_logs[1]
 
 
 @pytest.mark.parametrize("material", ["steel", "wood", "tomato"])

@@ -23,8 +23,8 @@ def lwr():
 
 
 @pytest.fixture(scope="module")
-def panda():
-    return robots.load_panda()
+def panda(panda_robot):
+    return panda_robot
 
 
 def _random_q(robot, rng, opening=0.01):

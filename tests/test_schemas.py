@@ -26,6 +26,24 @@ def test_lines_are_those_of_the_keys_and_items(tmp_path):
     assert doc.line(("limits", "missing")) == 3  # a missing key: the line of its mapping
 
 
+def test_a_file_read_again_is_a_fresh_copy_and_an_edited_one_is_read_anew(tmp_path):
+    """load_yaml parses a text once a process: a caller's change to its document is not the
+    next caller's, and a file edited since (other text, same name) gives its new values."""
+    p = _write(tmp_path, "limits:\n  a: 1\n  b: [1, 2]\n")
+    first = schema.load_yaml(p)
+    first.data["limits"]["b"].append(3)
+    first.lines.clear()
+    again = schema.load_yaml(p)
+    assert again.data == {"limits": {"a": 1, "b": [1, 2]}} and again.line(("limits", "b")) == 3
+    p.write_text("limits:\n\n  a: 2\n")
+    edited = schema.load_yaml(p)
+    assert edited.data == {"limits": {"a": 2}} and edited.line(("limits", "a")) == 3
+    twice = _write(tmp_path, "a: 1\na: 2\n", "twice.yaml")
+    for _ in range(2):  # an error is no result to keep: it is raised on every read
+        with pytest.raises(schema.SchemaFileError, match="given twice"):
+            schema.load_yaml(twice)
+
+
 def test_expansion_beyond_the_node_cap_is_refused(tmp_path):
     """24 aliases (under MAX_ALIASES) that would expand to 512,000 values (over MAX_NODES)."""
     base = "[" + ", ".join(["1"] * 1000) + "]"

@@ -26,7 +26,9 @@ Examples
 
 from __future__ import annotations
 
+import copy
 import difflib
+import functools
 import math
 import warnings
 from collections.abc import Iterable, Mapping, Sequence
@@ -263,6 +265,15 @@ def load_yaml(path, what: str = "file", max_bytes: int = MAX_FILE_BYTES) -> Yaml
     """
     text = read_text_file(Path(path), what, max_bytes)
     file = str(path)
+    data, lines = _parsed(text, file)
+    # a copy each call: a caller that changes its document changes no other caller's
+    return YamlDocument(file, copy.deepcopy(data), dict(lines))
+
+
+@functools.lru_cache(maxsize=32)
+def _parsed(text: str, file: str) -> tuple[Any, dict]:
+    """The data and lines of ``text`` (the file ``file``), parsed once per process for the same
+    text: a crop's plan reads its gripper file several times (the pure-Python parser: ~7 ms)."""
     try:
         _count_aliases(text, file)
         node = yaml.compose(text, Loader=yaml.SafeLoader)
@@ -276,10 +287,9 @@ def load_yaml(path, what: str = "file", max_bytes: int = MAX_FILE_BYTES) -> Yaml
     except RecursionError:
         raise SchemaFileError(file, "<yaml>", f"nests deeper than {MAX_DEPTH} levels") from None
     if node is None:
-        return YamlDocument(file, None, {})
+        return None, {}
     builder = _Builder(file)
-    data = builder.build(node, (), 0)
-    return YamlDocument(file, data, builder.lines)
+    return builder.build(node, (), 0), builder.lines
 
 
 # -- pydantic errors in words ---------------------------------------------------------

@@ -338,7 +338,11 @@ def _robust_shard(ctx: _Context, models, friction_scale, size, strength, force, 
     gens = np.array(
         [_sample_generators(ctx, m, k) for m, k in zip(models, friction_scale, strict=True)]
     )
-    keys = [contact_edges(g.T).tobytes() for g in gens]
+    edges: dict[bytes, bytes] = {}  # samples of one friction share their generators
+    for g in gens:
+        if g.tobytes() not in edges:
+            edges[g.tobytes()] = contact_edges(g.T).tobytes()
+    keys = [edges[g.tobytes()] for g in gens]
     s = np.empty((S,) + ctx.shape)
     for key in dict.fromkeys(keys):
         idx = np.array([i for i, k in enumerate(keys) if k == key])
