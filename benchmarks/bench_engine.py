@@ -27,7 +27,7 @@ Each ring map is 25 sites x 20 rolls x 20 azimuths; the engine computes it whole
 ``fracgrasp.max_wrench``, on ``--lp-subset`` candidates spread evenly over the map, scaled
 linearly to it (the output says so).  Both sides run in ``--repeat`` interleaved rounds (the
 engine on each path, then HiGHS on the sample), and each keeps its best: the engine its best
-round, HiGHS its best round per candidate (so a neighbour's burst on the shared cores, or the
+round, HiGHS its best round on the sample (so a neighbour's burst on the shared cores, or the
 machine's speed changing between cases, meets both sides of a ratio alike); the spread of
 HiGHS's round totals (largest / smallest) and the load are printed beside each case.  Times are
 CPU time (``time.process_time``).  Answers are compared on every candidate the baseline solved, and the
@@ -194,8 +194,8 @@ def _highs_once(grasps, R, t, comp, sample) -> tuple[np.ndarray, np.ndarray]:
 
 def run_case(name: str, repeat: int, lp_subset: int) -> dict:
     """One case in ``repeat`` interleaved rounds (engine on each path, then HiGHS on the sample,
-    so a change of the machine's speed meets every side alike): each engine's best round, and
-    HiGHS's best round per candidate, summed and scaled to the map."""
+    so a change of the machine's speed meets every side alike): each side's best round, HiGHS's
+    scaled to the map."""
     grasps, R, t, comp = case_batch(name)
     N = R.shape[1]
     n_cand = len(grasps) * N
@@ -206,21 +206,20 @@ def run_case(name: str, repeat: int, lp_subset: int) -> dict:
     best = {c: math.inf for c in paths}
     times: dict = {c: [] for c in paths}
     res: dict = {}
-    lp_secs, lp_rounds = np.full(len(sample), math.inf), []
+    lp_rounds = []
     for _ in range(max(repeat, 1)):
         for c in paths:
             dt, res[c] = _engine_once(grasps, R, t, comp, c)
             times[c].append(dt)
             best[c] = min(best[c], dt)
         secs, ref = _highs_once(grasps, R, t, comp, sample)
-        lp_secs = np.minimum(lp_secs, secs)
         lp_rounds.append(float(secs.sum()))
     fast = paths[0]
     got = res[fast].values.reshape(n_cand, len(TASKS))[sample]
     rel = float(np.max(np.abs(got - ref) / np.maximum(np.abs(ref), 1e-12)))
     got_np = res[False].values.reshape(n_cand, len(TASKS))[sample]
     rel = max(rel, float(np.max(np.abs(got_np - ref) / np.maximum(np.abs(ref), 1e-12))))
-    t_lp = float(lp_secs.sum())
+    t_lp = min(lp_rounds)
     t_lp_full = t_lp * n_cand / len(sample)
     a, b = res[fast].values, res[False].values
     paths_rel = float(np.max(np.abs(a - b) / np.maximum(np.abs(b), 1e-12)))
@@ -283,8 +282,8 @@ def main(argv=None) -> None:
         f"slowest relative to HiGHS, {path}: {slow['name']} ({slow['ratio']:.0f}x, method "
         f"{slow['method']}); numpy path: {slow_np['name']} ({slow_np['ratio_numpy']:.0f}x, "
         f"method {slow_np['method_numpy']}); HiGHS on {args.lp_subset} candidates x 3 spread over "
-        f"each case, best of {args.repeat} interleaved rounds per candidate, scaled to all; "
-        f"engine times best of the same rounds; CPU seconds"
+        f"each case, scaled to all; every side's time "
+        f"the best of {args.repeat} interleaved rounds; CPU seconds"
     )
     print(f"load average after: {os.getloadavg()[0]:.2f} (1 min)")
     print(f"largest relative difference between the numba and numpy paths: {worst_paths:.1e}")

@@ -215,3 +215,28 @@ def test_edge_structure_cached_from_one_grasp_serves_another_with_the_same_pyram
     warm = max_wrench_batch(b, (R, t), D, "moment", method="support").values
     assert len(engine._EDGES) == 1  # b reused a's entry
     np.testing.assert_allclose(warm, fresh, rtol=1e-12, atol=0)  # edge order: round-off only
+
+
+@pytest.mark.parametrize("limits", ["normal", "budget"])
+def test_repeated_lps_of_azimuth_placements_solved_once(monkeypatch, limits):
+    """Placements turned about z leave the twist about z the same to the last bit, so those LPs
+    of one set repeat: the engine solves each distinct one once (fewer LPs reach the simplex)
+    and every value is still one HiGHS LP per placement and direction."""
+    from fracgrasp.grasping import engine
+
+    g = _grasp(4, 3, limits)
+    az = np.radians([0.0, 40.0, 95.0, 200.0])
+    R = Rotation.from_euler("z", az[:, None]).as_matrix()
+    t = np.zeros((len(az), 3))
+    D = np.array([[0, 0, 0, 1.0, 0, 0], [0, 0, 0, 0, 0, 1.0], [0.3, 0, 0, 0, 1.0, 1.0]])
+    seen = []
+    real = engine.simplex_reach
+    monkeypatch.setattr(
+        engine,
+        "simplex_reach",
+        lambda E, A, b, d, **kw: seen.append(len(d)) or real(E, A, b, d, **kw),
+    )
+    res = max_wrench_batch(g, (R, t), D, "all", method="simplex")
+    assert sum(seen) == 2 * len(az) + 1  # the twists: one LP for the four placements
+    ref = _one_lp_each(g, R, t, D, "all")
+    np.testing.assert_allclose(res.values[0], ref, rtol=1e-9, atol=1e-9 * np.abs(ref).max())

@@ -494,9 +494,27 @@ def _by_simplex(progs, grasps, batch: _Batch, mask=None):
     else:
         g_lp = gidx[lp[sel]]
         A, b = A[g_lp], b[g_lp]
-    s, n_fb = simplex_reach(E, A, b, e / e_norm[:, None], index=sets)
+    s, n_fb = _distinct_lps(E, (A, b), e / e_norm[:, None], sets, n_t)
     out[sel] = s / e_norm / length[sel]
     return out.reshape(G, N, n_t), n_fb
+
+
+def _distinct_lps(E, limits, d, sets, n_t):
+    """:func:`fracgrasp.grasping.simplex.simplex_reach` on each distinct LP once: where a set
+    serves more LPs than one placement's ``n_t`` directions (a ring map's azimuths, whose
+    rotations about the axis leave the twist the same to the last bit), LPs of the same set and
+    bitwise the same direction are one LP, solved once and copied (``(s, n_fallback)``)."""
+    A, b = limits
+    if len(sets) and np.bincount(sets).max() > n_t:
+        _, first, back = np.unique(
+            np.column_stack([sets, d]), axis=0, return_index=True, return_inverse=True
+        )
+        if len(first) < len(sets):
+            per_lp = np.ndim(A) == 3
+            lim = (A[first], b[first]) if per_lp else (A, b)
+            s, n_fb = simplex_reach(E, *lim, d[first], index=sets[first])
+            return s[back.reshape(-1)], n_fb
+    return simplex_reach(E, A, b, d, index=sets)
 
 
 def _by_hull(progs, grasps, b: _Batch, torque_scale):
