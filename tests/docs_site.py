@@ -1,18 +1,23 @@
-"""The docs site's page generator (``docs/_ext/fracgrasp_docs.py``) for the tests.
+"""The docs site for the tests: where it is built, and its page generator.
 
-It is not an installed module: the tests load it from its file, once, so that
-they read the README table and list notebooks exactly as the site does.
+The generator (``docs/_ext/fracgrasp_docs.py``) is not an installed module: the
+tests load it from its file, once, so that they read the README table and list
+notebooks exactly as the site does.
 """
 
 from __future__ import annotations
 
 import importlib.util
+import os
 import sys
+from pathlib import Path
 from types import ModuleType
 
 from fracgrasp.core import paths
 
 EXT = paths.ROOT / "docs" / "_ext" / "fracgrasp_docs.py"
+SITE = Path(os.environ.get("FRACGRASP_DOCS_SITE", paths.BUILD / "docs"))
+"""The docs site ``make docs`` builds (override: ``FRACGRASP_DOCS_SITE``, a site built elsewhere)."""
 
 
 def generator() -> ModuleType:

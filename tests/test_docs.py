@@ -4,12 +4,15 @@
 tier).  The faults guarded against: maths left as raw TeX or typeset by a
 MathJax fetched from a CDN (which a reader offline, and this machine, cannot
 load), figures that do not load, internal links to missing pages or anchors,
-a module of ``fracgrasp/`` or a numbered notebook without its page, and
-notebook pages rendered from output-free copies.
+a module of ``fracgrasp/`` or a numbered notebook without its page,
+notebook pages rendered from output-free copies, and code blocks cut off at
+1,280 px.  Chromium loads every page once (``rendered``), at 1,280 px, and
+each check reads what it needs from that one pass.
 """
 
 from __future__ import annotations
 
+import html
 import re
 from html.parser import HTMLParser
 from pathlib import Path
@@ -24,7 +27,9 @@ from fracgrasp.core import paths
 
 pytestmark = pytest.mark.browser
 
-SITE = paths.BUILD / "docs"
+SITE = docs_site.SITE
+WIDTH = 1280
+"""The viewport's width (px) at which every page is loaded: a laptop's."""
 
 
 @pytest.fixture(scope="module")
@@ -159,11 +164,42 @@ def browser():
             browser.close()
 
 
+def _longest_code_lines(site: Path, n: int) -> list[Path]:
+    """The ``n`` pages of the site whose code blocks hold the longest lines (characters)."""
+    longest = {}
+    for page in _pages(site):
+        blocks = re.findall(r"<pre[^>]*>(.*?)</pre>", page.read_text(encoding="utf-8"), re.S)
+        lines = [
+            html.unescape(re.sub(r"<[^>]+>", "", line)) for b in blocks for line in b.split("\n")
+        ]
+        if lines:
+            longest[page] = max(len(line) for line in lines)
+    return sorted(longest, key=lambda p: (-longest[p], p.as_posix()))[:n]
+
+
+CODE_BLOCKS_CUT = """(disable) => {
+  for (const link of document.querySelectorAll('link[href*="fracgrasp.css"]')) link.disabled = disable;
+  return [...document.querySelectorAll('pre')]
+    .filter(e => e.clientWidth > 0 && e.scrollWidth > e.clientWidth + 1)
+    .map(e => `${e.scrollWidth} > ${e.clientWidth}: ${e.innerText.slice(0, 50)}`);
+}"""
+"""The code blocks wider than their box; ``disable``: with the docs' own stylesheet switched off."""
+
+CODE_PAGES = 8
+"""How many pages the code-block check looks at: those with the longest code lines."""
+
+
 @pytest.fixture(scope="module")
 def rendered(site, browser):
-    """Every page loaded in headless Chromium: what it typeset, loaded and fetched."""
+    """Every page loaded in headless Chromium at 1,280 px: what it typeset, loaded and fetched.
+
+    On the :data:`CODE_PAGES` pages whose code lines are longest, also the code blocks
+    wider than their box (``"code"``), then the same with the docs' stylesheet switched
+    off (``"unstyled"``), last, so that it changes nothing the other checks read.
+    """
     results, external, errors = {}, [], []
-    page = browser.new_page()
+    code_pages = set(_longest_code_lines(site, CODE_PAGES))
+    page = browser.new_page(viewport={"width": WIDTH, "height": 900})
     try:
         page.on("pageerror", lambda exc: errors.append(f"{page.url}: {exc}"))
         page.on(
@@ -174,7 +210,11 @@ def rendered(site, browser):
         )
         for path in _pages(site):
             page.goto(path.as_uri(), wait_until="load")
-            results[path.relative_to(site).as_posix()] = page.evaluate(_PAGE_CHECK)
+            result = page.evaluate(_PAGE_CHECK)
+            if path in code_pages:
+                result["code"] = page.evaluate(CODE_BLOCKS_CUT, False)
+                result["unstyled"] = page.evaluate(CODE_BLOCKS_CUT, True)
+            results[path.relative_to(site).as_posix()] = result
     finally:
         page.close()
     return results, external, errors
@@ -212,6 +252,16 @@ def test_every_image_loads(rendered):
     for name, r in results.items():
         if name.startswith("figures/"):
             assert r["images"], f"{name}: a paper-figure page without a figure"
+
+
+def test_the_docs_code_blocks_fit_1280_px(rendered):
+    results, _, _ = rendered
+    # where a line is likeliest to be cut off: the pages with the longest code lines
+    checked = {name: r for name, r in results.items() if "code" in r}
+    assert len(checked) == CODE_PAGES
+    assert {name: r["code"] for name, r in checked.items() if r["code"]} == {}
+    # the check can fail: without the docs' stylesheet the same pages have blocks cut off
+    assert any(r["unstyled"] for r in checked.values())
 
 
 def test_raw_tex_detector_catches_untypeset_maths(browser, tmp_path):

@@ -5,20 +5,19 @@ crop in its scene and exported by :func:`fracgrasp.reports.notebooks.notebook_to
 a batch does.  The faults guarded against: an element wider than its box at 1,280 px (a
 table, a figure or a code block cut off or scrolling sideways), a page titled
 "Notebook" instead of the crop, "At a glance" without P(success) or its warnings.  The
-docs site's code blocks are checked the same way when the site is built (``make docs``).
-The screenshots are left in ``build/test-screens/`` for a person to look at.
+docs site's code blocks are checked at 1,280 px in ``tests/test_docs.py``, in its one pass
+over the site's pages.  The screenshots are left in ``build/test-screens/`` for a person to look at.
 """
 
 from __future__ import annotations
 
-import html
 import inspect
 import json
-import os
 import re
 from pathlib import Path
 
 import chromium
+import docs_site
 import nbformat
 import pytest
 from playwright.sync_api import sync_playwright
@@ -29,8 +28,7 @@ from fracgrasp.reports import notebooks
 
 WIDTH = 1280
 SCREENS = paths.BUILD / "test-screens"
-SITE = Path(os.environ.get("FRACGRASP_DOCS_SITE", paths.BUILD / "docs"))
-"""The docs site ``make docs`` builds (override: ``FRACGRASP_DOCS_SITE``, a site built elsewhere)."""
+SITE = docs_site.SITE
 
 OVERFLOWING = """() => {
   const out = [];
@@ -116,53 +114,6 @@ def test_the_html_title_is_the_crop_not_notebook(tmp_path):
     nbformat.write(nb, tmp_path / "b.ipynb")
     html = notebooks.notebook_to_html(tmp_path / "b.ipynb", tmp_path / "cherry.html")
     assert "<title>cherry</title>" in html.read_text()
-
-
-def _longest_code_lines(site: Path, n: int) -> list[Path]:
-    """The ``n`` pages of the site whose code blocks hold the longest lines (characters)."""
-    skip = {"_static", "_sources", "_images"}
-    longest = {}
-    for page in site.rglob("*.html"):
-        if skip & set(page.relative_to(site).parts):
-            continue
-        blocks = re.findall(r"<pre[^>]*>(.*?)</pre>", page.read_text(encoding="utf-8"), re.S)
-        lines = [
-            html.unescape(re.sub(r"<[^>]+>", "", line)) for b in blocks for line in b.split("\n")
-        ]
-        if lines:
-            longest[page] = max(len(line) for line in lines)
-    return sorted(longest, key=lambda p: (-longest[p], p.as_posix()))[:n]
-
-
-CODE_BLOCKS_CUT = """(disable) => {
-  for (const link of document.querySelectorAll('link[href*="fracgrasp.css"]')) link.disabled = disable;
-  return [...document.querySelectorAll('pre')]
-    .filter(e => e.clientWidth > 0 && e.scrollWidth > e.clientWidth + 1)
-    .map(e => `${e.scrollWidth} > ${e.clientWidth}: ${e.innerText.slice(0, 50)}`);
-}"""
-"""The code blocks wider than their box; ``disable``: with the docs' own stylesheet switched off."""
-
-
-@pytest.mark.browser
-def test_the_docs_code_blocks_fit_1280_px():
-    if not (SITE / "index.html").is_file():
-        pytest.fail(f"{SITE / 'index.html'} is missing: build the site with `make docs` first")
-    pages = _longest_code_lines(SITE, 8)  # where a line is likeliest to be cut off
-    cut, unstyled = {}, {}
-    with sync_playwright() as p:
-        browser = chromium.launch(p)
-        try:
-            page = browser.new_page(viewport={"width": WIDTH, "height": 900})
-            for path in pages:
-                page.goto(path.as_uri(), wait_until="load")
-                name = path.relative_to(SITE).as_posix()
-                cut[name] = page.evaluate(CODE_BLOCKS_CUT, False)
-                unstyled[name] = page.evaluate(CODE_BLOCKS_CUT, True)
-        finally:
-            browser.close()
-    assert {k: v for k, v in cut.items() if v} == {}
-    # the check can fail: without the docs' stylesheet the same pages have blocks cut off
-    assert any(unstyled.values())
 
 
 @pytest.mark.browser
