@@ -46,13 +46,21 @@ $(STAMP): requirements.lock pyproject.toml
 numba-cache: $(STAMP)
 	@$(PY) -c "from fracgrasp.grasping import kernels; print(f'numba cache: {kernels.warm():.1f} s')"
 
-# The browser tests (meshcat pages, the docs site, JupyterLab) drive Debian's chromium headless.
+# The browser tests (meshcat pages, the docs site, JupyterLab) drive Debian's chromium headless,
+# through its headless-only build when that is installed too (chromium-headless-shell: the same
+# Chromium, the docs pages for 0.55-0.7x the CPU; tests/chromium.py).  As root both are installed when
+# one is missing, one apt-get each (a Debian without the shell still gets chromium); without the
+# shell the tests run in chromium, only slower.
+BROWSER_PACKAGES := chromium chromium-headless-shell
 browser:
-	@command -v chromium >/dev/null 2>&1 || { \
+	@command -v chromium >/dev/null 2>&1 && command -v chromium-headless-shell >/dev/null 2>&1 || { \
 	  if [ "$$(id -u)" = 0 ]; then \
-	    echo "installing Debian's chromium for the page test"; \
+	    echo "installing Debian's $(BROWSER_PACKAGES) for the page tests"; \
 	    apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null; \
-	  else echo "chromium is missing: run 'sudo apt-get install chromium' (needed by the browser tests)" >&2; exit 1; fi; }
+	    DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium-headless-shell >/dev/null; \
+	  fi; \
+	  command -v chromium >/dev/null 2>&1 || { echo "chromium is missing: run 'sudo apt-get install $(BROWSER_PACKAGES)' (needed by the browser tests)" >&2; exit 1; }; \
+	  command -v chromium-headless-shell >/dev/null 2>&1 || echo "chromium-headless-shell is missing: the browser tests run in chromium, slower ('sudo apt-get install chromium-headless-shell')"; }
 
 ## make test: lint (ruff, format, mypy, structure), unit/property tests and doctests, every notebook
 ## executed once (its copy feeds the docs), the docs with warnings as errors, the browser tiers (docs
