@@ -82,9 +82,11 @@ browser:
 # started Sphinx only after all the other steps had started, and the docs' chain (Sphinx, then
 # test-browser) ended alone on one core, 60 s after the rest.  The lanes' lengths are the steps'
 # seconds in a fresh-clone make test (each step prints its own); rebalance them when those change.
-TEST_LANE_PAGES := test-docs test-browser test-lab test-perturbed-2
+# A lane's steps run one make each, in order; steps joined by + share one make (test-docs and
+# test-browser both need the site: one make builds it once).
+TEST_LANE_PAGES := test-docs+test-browser test-lab test-perturbed-2
 TEST_LANE_CHECKS := test-unit test-coretype-default test-perturbed-1
-TEST_STEPS := lint test-notebooks $(TEST_LANE_PAGES) $(TEST_LANE_CHECKS)
+TEST_STEPS := lint test-notebooks $(subst +, ,$(TEST_LANE_PAGES) $(TEST_LANE_CHECKS))
 TEST_JOBS ?= 2
 # Another CPU changes the last digits of every number (BLAS kernels, SIMD paths).  The physics
 # tests and notebook 09 run again with every MuJoCo input moved by 1e-9 relative under each seed of
@@ -124,8 +126,12 @@ test:
 
 # A lane's steps one after another, in its order, each in its own make, every one even when an
 # earlier one failed.  (In one make, -k and a step still waiting on another's prerequisite let
-# make start the next step instead: it ran test-lab and test-perturbed-2 before test-browser.)
-lane = @status=0; for step in $(1); do $(MAKE) --no-print-directory -Otarget $$step || status=1; done; exit $$status
+# make start the next step instead: it ran test-lab and test-perturbed-2 before test-browser.
+# A sub-make with -j1 would keep the order but interleave its lines with the other lane's.  The
+# + marks the recipe as make's own, so the steps get the jobserver and -Otarget holds: without it
+# make did not see the $(MAKE) inside $(call) and the two lanes' lines interleaved.)
+lane = +@status=0; for step in $(1); do \
+	$(MAKE) --no-print-directory -k -Otarget $$(echo $$step | tr + ' ') || status=1; done; exit $$status
 test-lane-pages:
 	$(call lane,$(TEST_LANE_PAGES))
 test-lane-checks:
