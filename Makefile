@@ -42,9 +42,15 @@ $(STAMP): requirements.lock pyproject.toml
 
 # numba compiles the engine's loops (fracgrasp.grasping.kernels) on first use and caches them on disk
 # next to the package; compiled once here, before steps and workers start several processes at once
-# that would each compile them (tens of seconds each).  Without numba it does nothing.
-numba-cache: $(STAMP)
+# that would each compile them (tens of seconds each).  Without numba it does nothing.  A stamp
+# records that the cache is as new as the loops and the environment, so that make unit, make
+# reproduce and make test-slow do not start a process to find that out (~4 s before their steps).
+# (A cache deleted by hand costs speed, not results: each process then compiles the loops it uses.)
+NUMBA_CACHE := build/numba-cache.stamp
+numba-cache: $(NUMBA_CACHE)
+$(NUMBA_CACHE): fracgrasp/grasping/kernels.py $(STAMP)
 	@$(PY) -c "from fracgrasp.grasping import kernels; print(f'numba cache: {kernels.warm():.1f} s')"
+	@mkdir -p $(@D) && touch $@
 
 # The browser tests (meshcat pages, the docs site, JupyterLab) drive Debian's chromium headless,
 # through its headless-only build when that is installed too (chromium-headless-shell: the same
