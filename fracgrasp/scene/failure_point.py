@@ -145,12 +145,22 @@ def scaled_truss_sites(sites, scene: Scene, scaled: Scene) -> list:
 
     fruits = scene.shapes_with(("target_fruit", "truss_fruit"))
     moved = {s.name: s for s in scaled.shapes_with(("target_fruit", "truss_fruit"))}
+    # which fruit each body site is on: np.allclose(fruit centre, site centre, atol=1e-12) of
+    # every (site, fruit) pair in one comparison (the same test, without a call per pair)
+    body = [site for site in sites if site.part == "body"]
+    at = np.array([f.center - scene.origin for f in fruits], dtype=float).reshape(-1, 3)
+    centres = np.array([site.center for site in body], dtype=float).reshape(-1, 3)
+    close = (
+        np.abs(at[None, :, :] - centres[:, None, :]) <= 1e-12 + 1e-5 * np.abs(centres[:, None, :])
+    ).all(axis=-1)
     out = []
+    b = -1
     for site in sites:
         if site.part != "body":
             out.append(site)
             continue
-        on = [f for f in fruits if np.allclose(f.center - scene.origin, site.center, atol=1e-12)]
+        b += 1
+        on = [f for f, hit in zip(fruits, close[b], strict=True) if hit]
         if len(on) != 1:
             raise ValueError(
                 f"a body site at {site.center} m is on no single fruit of {scene.name!r}"

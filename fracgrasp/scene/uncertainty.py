@@ -1101,9 +1101,16 @@ def crop_sampling(m: CropModels, scene, qmap) -> CropSampling:
     t = scene.target
     truss = scene.failure_point == "peduncle"
 
+    built: dict = {}  # size -> sites: robust_map asks once per kind of rows for each sample
+
     def sites(size):
         if size == 1.0:
             return qmap.sites
+        if size not in built:
+            built[size] = _scaled_sites(size)
+        return list(built[size])
+
+    def _scaled_sites(size):
         if truss:
             return scaled_truss_sites(qmap.sites, scene, scaled_fruits(scene, size))
         # the body scaled about its calyx: the pads' points E u / sqrt(u^T E u) scale with its
@@ -1119,7 +1126,16 @@ def crop_sampling(m: CropModels, scene, qmap) -> CropSampling:
     comps = {n: qmap.components_of(n) for n in qmap.task_names}
     pulls = AXIAL_COMPONENTS in comps.values()
 
+    drawn: dict = {}  # (radius, strength, size) -> tasks: a CV of 0 draws one sample n times
+
     def tasks(radius, strength, size):
+        key = (radius, strength, size)
+        if key not in drawn:
+            drawn[key] = _tasks(radius, strength, size)
+        out = drawn[key]
+        return None if out is None else {name: w.copy() for name, w in out.items()}
+
+    def _tasks(radius, strength, size):
         q = _scaled_params(p, radius, strength)
         sc = scene
         if truss or pulls:  # the weight (and a truss's lever arms) follow the fruit size
