@@ -459,6 +459,11 @@ class _Run:
         # views into MjData's buffers (they never move): the object's pose, read after each step
         self.xpos, self.xmat = self.d.xpos[self.body], self.d.xmat[self.body]
         self.points: dict = {}  # loaded tips -> their material points and soft-finger normals
+        # copies of the MjData at the end of the probes that held, by load, from ``rest_from``
+        # (:func:`_probe`): the ramp reads the held onset's contact forces there, instead of
+        # running that probe again
+        self.rest: dict = {}
+        self.rest_from: np.ndarray | None = None
 
     def apply(self, s: float) -> None:
         lam = min(s / self.s_ref, 1.0)
@@ -617,6 +622,10 @@ def _probe(run: _Run, state, load: float, stop: float = math.inf) -> tuple[float
     run.restore(state)
     run.apply(load)
     moved = run.moved(PROBE_STEPS, stop)
+    if moved <= SLIP_DISPLACEMENT:  # held (so whole): keep its end for the ramp's forces
+        if run.rest_from is not state:
+            run.rest, run.rest_from = {}, state
+        run.rest[float(load)] = copy.copy(run.d)
     return moved, not moved > stop
 
 
@@ -767,10 +776,15 @@ def _ramp(run: _Run, loads, bracket):
             if seen[s][0] > coarse:
                 top = s
                 break
-        run.restore(states[j])
-        run.apply(lo)
-        run.moved(PROBE_STEPS)
-        forces, usage = run.contact_forces(), run.usage()
+        # the forces at the end of the probe at lo from state j: that probe held, so its end is
+        # kept (the same steps from the same state; deterministic)
+        held = run.rest.get(lo) if run.rest_from is states[j] else None
+        if held is None:
+            run.restore(states[j])
+            run.apply(lo)
+            run.moved(PROBE_STEPS)
+            held = run.d
+        forces, usage = tip_forces(run.gm, held), cone_usage(run.gm, held)
         t_slip = float(states[j][0]) + TIMESTEP * HOLD_STEPS * (hi - loads[j]) / (
             loads[k] - loads[j]
         )
