@@ -78,6 +78,7 @@ browser:
 ## make test-slow: the slow tier, the long cross-checks (the agreement study of 200 grasps, whole maps,
 ## batch runs, every hypothesis example), each of which has a representative in make test's default
 ## tier, under another OpenBLAS core type.  CI (.ci/run) runs make test, then make test-slow.
+
 # make test runs in three phases, two jobs at a time:
 #   1. the environment; then numba compiles the engine's loops (one core) while lint runs, and
 #      chromium is installed if it is missing;

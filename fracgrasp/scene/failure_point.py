@@ -154,13 +154,12 @@ def scaled_truss_sites(sites, scene: Scene, scaled: Scene) -> list:
         np.abs(at[None, :, :] - centres[:, None, :]) <= 1e-12 + 1e-5 * np.abs(centres[:, None, :])
     ).all(axis=-1)
     out = []
-    b = -1
+    hits = iter(close)  # the rows of ``close``, one per body site, in the order of ``sites``
     for site in sites:
         if site.part != "body":
             out.append(site)
             continue
-        b += 1
-        on = [f for f, hit in zip(fruits, close[b], strict=True) if hit]
+        on = [f for f, hit in zip(fruits, next(hits), strict=True) if hit]
         if len(on) != 1:
             raise ValueError(
                 f"a body site at {site.center} m is on no single fruit of {scene.name!r}"
