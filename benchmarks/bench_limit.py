@@ -32,7 +32,10 @@ runs); the summary gives the min and median over the rounds.
   directions the engine passes it (recorded from one engine call), on the compiled path
   (numba, :mod:`fracgrasp.grasping.kernels`) and on the numpy path (``FRACGRASP_NUMBA=0``);
 * ``max_wrench_batch`` -- the whole engine call on the 500 grasps (force programs, placed
-  directions, set keys, the flat-set check), both paths, once.
+  directions, set keys, the flat-set check, the support functions), both paths, timed in each
+  round beside the others.  This is the issue's "two-contact map of 3·10⁴ maximal wrenches"
+  (0.087 s, 2.9 µs per wrench, when the issue was written), whose goal is at most about 0.5 µs
+  per wrench; the support functions alone are its inner loop.
 
 Answers of the two paths are compared (largest relative difference; the same infinite and NaN
 entries), and the engine's against HiGHS on ``--lp-subset`` candidates.  Exit status 1 if they
@@ -61,7 +64,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_engine import TASKS, candidates  # noqa: E402
 
 GOAL = 5.0
-"""Issue 21 §5: the two-contact map within this multiple of its limit (the necessary count)."""
+"""Issue 21 §5: the support functions within this multiple of their limit (the necessary count)."""
+GOAL_US = 0.5
+"""Issue 21 §5: the whole two-contact map at most about this many µs per maximal wrench."""
 
 
 def flop_rate(n: int, repeat: int) -> float:
@@ -190,52 +195,66 @@ def main(argv=None) -> None:
     names = ["numba" if c else "numpy" for c in paths]
     per_round: dict[str, list] = {n: [] for n in names}
     rates, answers = [], {}
-    print(f"{'round':>5} {'GFlop/s':>8} " + " ".join(f"{n + ' us/wrench':>17}" for n in names))
+    whole: dict[str, list] = {n: [] for n in names}
+    calls = {}
+
+    def call():
+        return engine.max_wrench_batch(grasps, (R, t), TASKS, "moment")
+
+    heads = [f"{n + ' support':>15}" for n in names] + [f"{n + ' whole':>13}" for n in names]
+    print(f"{'round':>5} {'GFlop/s':>8} " + " ".join(heads) + "   (us per wrench)")
     for r in range(args.rounds):
         rate = flop_rate(args.matmul, 3)
         rates.append(rate)
-        row = []
+        row, row_whole = [], []
         for compiled, name in zip(paths, names, strict=True):
             rep = args.repeat if compiled else max(2, args.repeat // 4)
             sec, s = _on_path(compiled, lambda: engine.support_reach(points, dirs, data), rep)
             answers.setdefault(name, s)
             per_round[name].append((sec / n_wrench, rate))
-            row.append(f"{sec / n_wrench * 1e6:17.4f}")
-        print(f"{r:>5} {rate / 1e9:8.1f} " + " ".join(row))
+            row.append(f"{sec / n_wrench * 1e6:15.4f}")
+            sec, res = _on_path(compiled, call, max(2, rep // 2))
+            calls.setdefault(name, res)
+            whole[name].append((sec / n_wrench, rate))
+            row_whole.append(f"{sec / n_wrench * 1e6:13.4f}")
+        print(f"{r:>5} {rate / 1e9:8.1f} " + " ".join(row + row_whole))
     print(
         f"flop rate over the rounds: min {min(rates) / 1e9:.1f}, median "
         f"{statistics.median(rates) / 1e9:.1f} GFlop/s ({args.matmul}^2 float64 matmul, best of 3)"
     )
     print(
-        f"{'path':<6} {'us/wrench min':>13} {'median':>8}  "
+        f"{'what':<14} {'us/wrench min':>13} {'median':>8}  "
         + "  ".join(f"{'x ' + k + ' min':>16} {'median':>6}" for k in counts)
     )
-    verdict = {}
-    for name in names:
-        us = [sec * 1e6 for sec, _ in per_round[name]]
-        line = f"{name:<6} {min(us):13.4f} {statistics.median(us):8.4f}  "
-        for k, flops in counts.items():
-            mult = [sec * rate / flops for sec, rate in per_round[name]]
-            line += f"{min(mult):16.2f} {statistics.median(mult):6.2f}  "
-            if k == "necessary":
-                verdict[name] = statistics.median(mult)
-        print(line)
+    verdict, verdict_us = {}, {}
+    for what, timings in (("support", per_round), ("whole", whole)):
+        for name in names:
+            us = [sec * 1e6 for sec, _ in timings[name]]
+            line = f"{name + ' ' + what:<14} {min(us):13.4f} {statistics.median(us):8.4f}  "
+            for k, flops in counts.items():
+                mult = [sec * rate / flops for sec, rate in timings[name]]
+                line += f"{min(mult):16.2f} {statistics.median(mult):6.2f}  "
+                if k == "necessary" and what == "support":
+                    verdict[name] = statistics.median(mult)
+            if what == "whole":
+                verdict_us[name] = statistics.median(us)
+            print(line)
     for name, mult in verdict.items():
         ok = "holds" if mult <= GOAL else "does not hold"
-        print(f"goal {GOAL:g}x the necessary count, {name} path: median {mult:.2f}x, {ok}")
-    t_b = {
-        name: _on_path(c, lambda: engine.max_wrench_batch(grasps, (R, t), TASKS, "moment"), 2)
-        for c, name in zip(paths, names, strict=True)
-    }
-    for name, (sec, res) in t_b.items():
         print(
-            f"{name} max_wrench_batch (whole engine call): {sec:.4f} s CPU, "
-            f"{sec / n_wrench * 1e6:.3f} us per wrench, method {res.method}"
+            f"goal {GOAL:g}x the necessary count (support functions), {name} path: "
+            f"median {mult:.2f}x, {ok}"
+        )
+    for name, us in verdict_us.items():
+        ok = "holds" if us <= GOAL_US else "does not hold"
+        print(
+            f"goal {GOAL_US:g} us per wrench (the whole map, method {calls[name].method}), "
+            f"{name} path: median {us:.3f} us, {ok}"
         )
     worst = 0.0
     if len(answers) == 2:
         pairs = [(answers["numba"], answers["numpy"])]
-        pairs.append((t_b["numba"][1].values, t_b["numpy"][1].values))
+        pairs.append((calls["numba"].values, calls["numpy"].values))
         for a, b in pairs:
             if not (
                 np.array_equal(np.isinf(a), np.isinf(b))
@@ -248,7 +267,7 @@ def main(argv=None) -> None:
         print(
             f"numba against numpy (support_reach and the whole call): largest relative difference {worst:.1e}"
         )
-    values = t_b[names[0]][1].values
+    values = calls[names[0]].values
     ref, got = [], []
     for k in range(args.lp_subset):
         g, j = divmod(k, R.shape[1])

@@ -42,8 +42,8 @@ import numpy as np
 from . import kernels, simplex
 from .edge_structure import SPAN_TOL, SupportEdges, support_edges
 from .ellipse_bounds import certifiable, ellipse_bounds, has_elliptic
-from .grasp import Grasp, grasp_matrix
-from .quality import force_program, task_rows
+from .grasp import Grasp, grasp_matrices, pyramid_keys
+from .quality import force_programs, task_rows
 from .simplex import simplex_reach
 from .wrench_space import (
     Polytope,
@@ -361,14 +361,11 @@ def _blocks(prog) -> list[np.ndarray]:
 def _placed_directions(R, t, D, rows, metric):
     """Directions pulled back into each grasp's frame, per placement: ``(G, N, n_t, r)`` and, for
     three rows, the grasp-frame translation ``t_c = R^T t`` that fixes the projected set."""
-    Rt = np.swapaxes(R, -1, -2)
-    f_c = np.einsum("gnij,gntj->gnti", Rt, D[..., :3])
-    m_rel = D[..., 3:] - _cross(t[:, :, None, :], D[..., :3])
-    m_c = np.einsum("gnij,gntj->gnti", Rt, m_rel)
+    # R^T d for each direction d, as the rows d^T R (one stacked matmul, no transposed copy)
     if len(rows) == 6:
-        return np.concatenate([f_c, m_c], axis=-1) * metric
-    local = np.einsum("gnij,gntj->gnti", Rt, D[..., 3:] if rows[0] == 3 else D[..., :3])
-    return local * metric
+        m_rel = D[..., 3:] - _cross(t[:, :, None, :], D[..., :3])
+        return np.concatenate([D[..., :3] @ R, m_rel @ R], axis=-1) * metric
+    return (D[..., 3:] if rows[0] == 3 else D[..., :3]) @ R * metric
 
 
 def _row_matrices(X, gidx, t_c, rows, metric):
@@ -391,13 +388,29 @@ def _row_matrices(X, gidx, t_c, rows, metric):
 
 
 def _set_keys(t_c, rows, gidx):
-    """Placements that see the same projected set: same grasp and (for moments) same ``t_c``."""
+    """Placements that see the same projected set: same grasp and (for moments) same ``t_c``.
+
+    ``(keys, inverse, first)`` as ``np.unique(key, axis=0, return_index=True,
+    return_inverse=True)`` gives them (sorted rows, the first placement of each), by one
+    stable lexicographic sort of the rows (np.unique's row view costs 3x as much)."""
     if len(rows) == 3 and rows[0] == 3:
         key = np.column_stack([gidx, np.round(t_c, 12)])
     else:
         key = gidx[:, None].astype(float)
-    uniq, first, inverse = np.unique(key, axis=0, return_index=True, return_inverse=True)
-    return uniq, inverse.reshape(-1), first
+    order = np.lexsort(key.T[::-1])  # column 0 first
+    ranked = key[order]
+    new = np.ones(len(ranked), dtype=bool)
+    np.any(ranked[1:] != ranked[:-1], axis=1, out=new[1:])
+    inverse = np.empty(len(ranked), dtype=int)
+    inverse[order] = np.cumsum(new) - 1
+    return ranked[new], inverse, order[new]
+
+
+def _placement(R, t):
+    """``(gidx, t_c)``: each placement's grasp and its translation in the grasp's frame
+    ``t_c = R^T t`` (the row ``t^T R``), placements flattened grasp by grasp."""
+    G, N = R.shape[:2]
+    return np.repeat(np.arange(G), N), (t[:, :, None, :] @ R).reshape(-1, 3)
 
 
 @dataclass(frozen=True, eq=False)
@@ -410,6 +423,15 @@ class _Batch:
     Dl: np.ndarray
     rows: list
     metric: np.ndarray
+    known_sets: tuple | None = None  # (gidx, t_c, keys, inverse, first), when the caller has them
+
+    @property
+    def sets(self) -> tuple:
+        """``(gidx, t_c, keys, inverse, first)``: :func:`_placement` and :func:`_set_keys`."""
+        if self.known_sets is not None:
+            return self.known_sets
+        gidx, t_c = _placement(self.R, self.t)
+        return (gidx, t_c, *_set_keys(t_c, self.rows, gidx))
 
     def take(self, idx) -> _Batch:
         """The placements of grasps ``idx`` only."""
@@ -417,8 +439,8 @@ class _Batch:
 
 
 def _by_support(progs, grasps, b: _Batch):
-    R, t, Dl, rows, metric = b.R, b.t, b.Dl, b.rows, b.metric
-    keys = [tuple(p.tobytes() for p in g.pyramids) for g in grasps]
+    Dl, rows, metric = b.Dl, b.rows, b.metric
+    keys = pyramid_keys(grasps)
     if len(set(keys)) > 1:  # different pyramids may have different edges: one batch per kind
         values = np.empty(Dl.shape[:3])
         flat = np.zeros(Dl.shape[:3], dtype=bool)
@@ -428,11 +450,9 @@ def _by_support(progs, grasps, b: _Batch):
             values[idx], flat[idx] = _by_support(*sub)
         return values, flat
     G, N, n_t, r = Dl.shape
-    gidx = np.repeat(np.arange(G), N)
-    t_c = np.einsum("gnji,gnj->gni", R, t).reshape(-1, 3)
-    uniq, inv, first = _set_keys(t_c, rows, gidx)
-    Wset = _row_matrices(np.stack([p.W for p in progs]), gidx[first], t_c[first], rows, metric)
-    fmax = np.stack([g.max_normal_force for g in grasps])[gidx[first]]
+    gidx, t_c, uniq, inv, first = b.sets
+    Wset = _row_matrices(np.array([p.W for p in progs]), gidx[first], t_c[first], rows, metric)
+    fmax = np.array([g.max_normal_force for g in grasps])[gidx[first]]
     blocks = _blocks(progs[0])
     points = [
         np.swapaxes(Wset[:, :, b], 1, 2) * fmax[:, i, None, None] for i, b in enumerate(blocks)
@@ -465,14 +485,12 @@ def _by_simplex(progs, grasps, batch: _Batch, mask=None):
     the raw rows of two tips are dependent, and a tip moved 1e-9..1e-4 m off an antipodal pair
     left a near-zero row that the tableau's row scaling blew up into a constraint pinning
     ``s = 0``.  A direction outside the span by more than ``SPAN_TOL`` is an exact 0, unsolved."""
-    R, t, Dl, rows, metric = batch.R, batch.t, batch.Dl, batch.rows, batch.metric
+    Dl, rows, metric = batch.Dl, batch.rows, batch.metric
     G, N, n_t, r = Dl.shape
-    gidx = np.repeat(np.arange(G), N)
-    t_c = np.einsum("gnji,gnj->gni", R, t).reshape(-1, 3)
-    _, inv, first = _set_keys(t_c, rows, gidx)
+    gidx, t_c, _, inv, first = batch.sets
     at = (gidx[first], t_c[first], rows, metric)
-    Wc = _row_matrices(np.stack([p.W for p in progs]), *at)  # (S, r, m)
-    P, U, _ = task_rows(_row_matrices(np.stack([grasp_matrix(g) for g in grasps]), *at))
+    Wc = _row_matrices(np.array([p.W for p in progs]), *at)  # (S, r, m)
+    P, U, _ = task_rows(_row_matrices(grasp_matrices(grasps), *at))
     E = P @ Wc  # (S, K, m): independent rows of unit scale
     lp = np.repeat(np.arange(G * N), n_t)
     d = Dl.reshape(-1, r)
@@ -487,9 +505,9 @@ def _by_simplex(progs, grasps, batch: _Batch, mask=None):
     inside = np.linalg.norm(d[sel] - inside, axis=1) <= SPAN_TOL
     sel, sets, e = sel[inside], sets[inside], e[inside]
     e_norm = np.linalg.norm(e, axis=1)
-    A = np.stack([p.A_ub for p in progs])
-    b = np.stack([p.b_ub for p in progs])
-    if all(np.array_equal(A[0], x) for x in A) and all(np.array_equal(b[0], x) for x in b):
+    A = np.array([p.A_ub for p in progs])
+    b = np.array([p.b_ub for p in progs])
+    if bool(np.all(A == A[0])) and bool(np.all(b == b[0])):
         A, b = A[0], b[0]  # one set of limits: broadcast, not copied per LP
     else:
         g_lp = gidx[lp[sel]]
@@ -519,7 +537,7 @@ def _distinct_lps(E, limits, d, sets, n_t):
 
 def _by_hull(progs, grasps, b: _Batch, torque_scale):
     """One Qhull per distinct projected set (the pre-engine fast path, kept for two contacts)."""
-    R, t, Dl, rows, metric = b.R, b.t, b.Dl, b.rows, b.metric
+    Dl, rows, metric = b.Dl, b.rows, b.metric
     G, N, n_t, r = Dl.shape
     out = np.empty((G * N, n_t))
     flat = Dl.reshape(G * N, n_t, r)
@@ -530,11 +548,9 @@ def _by_hull(progs, grasps, b: _Batch, torque_scale):
                 N, n_t
             )
         return out.reshape(G, N, n_t)
-    gidx = np.repeat(np.arange(G), N)
-    t_c = np.einsum("gnji,gnj->gni", R, t).reshape(-1, 3)
-    uniq, inv, first = _set_keys(t_c, rows, gidx)
+    gidx, t_c, uniq, inv, first = b.sets
     blocks = _blocks(progs[0])
-    Wsets = _row_matrices(np.stack([p.W for p in progs]), gidx[first], t_c[first], rows, metric)
+    Wsets = _row_matrices(np.array([p.W for p in progs]), gidx[first], t_c[first], rows, metric)
     for u in range(len(uniq)):
         idx = np.nonzero(inv == u)[0]
         Wset = Wsets[u]
@@ -562,7 +578,7 @@ for a constant in [5.7, 9.7) compiled, [0.89, 5.7) numpy, and each constant is t
 middle of its interval (the 2-core machine at load ~13-16)."""
 
 
-def _support_pays(progs, R, t, rows, n_t) -> bool:
+def _support_pays(progs, sets, rows, n_t) -> bool:
     """True when the support functions of the point contacts' planar sets should cost less than
     one simplex per LP, by their flop counts (:func:`support_flops`, :func:`simplex_flops`).
 
@@ -571,16 +587,13 @@ def _support_pays(progs, R, t, rows, n_t) -> bool:
     set per site and roll, 60 directions) goes to the support functions; random placements
     with three directions each (one set per placement) go to the simplex beyond three contacts
     on the compiled path, beyond two on the numpy path."""
-    G, N = R.shape[:2]
-    gidx = np.repeat(np.arange(G), N)
-    t_c = np.einsum("gnji,gnj->gni", R, t).reshape(-1, 3)
-    n_sets = len(_set_keys(t_c, rows, gidx)[0])
+    n_sets, n_lp = len(sets[2]), len(sets[0])  # distinct projected sets, placements
     blocks = [len(b) for b in _blocks(progs[0])]
     set_flops, dir_flops = support_flops(blocks)
-    support = n_sets * set_flops + G * N * n_t * dir_flops
+    support = n_sets * set_flops + n_lp * n_t * dir_flops
     p, m = progs[0].A_ub.shape
     cost = SIMPLEX_FLOP_COST["compiled" if kernels.enabled() else "numpy"]
-    return support <= cost * G * N * n_t * simplex_flops(len(rows), p, m)
+    return support <= cost * n_lp * n_t * simplex_flops(len(rows), p, m)
 
 
 def support_flops(blocks) -> tuple[int, int]:
@@ -651,12 +664,13 @@ def _inputs(grasps, rotations, translations, directions, rows, torque_scale):
     D = np.asarray(directions, dtype=float)
     if D.shape[-1] != 6 or D.ndim not in (2, 3, 4) or not np.all(np.isfinite(D)):
         raise ValueError(f"directions must be finite 6-vectors [f; m], got shape {D.shape}")
-    D = np.broadcast_to(D.reshape((1,) * (4 - D.ndim) + D.shape), (G, N) + D.shape[-2:])
+    D = D.reshape((1,) * (4 - D.ndim) + D.shape)
     metric6 = wrench_scaling(torque_scale)
     norms = np.linalg.norm((D * metric6)[..., list(rows)], axis=-1)
     if np.any(norms == 0):
         raise ValueError(f"a direction has no component in the prescribed rows {tuple(rows)}")
-    return grasps, R, t, D / norms[..., None], metric6
+    # scaled before broadcasting: directions shared by every placement are scaled once
+    return grasps, R, t, np.broadcast_to(D / norms[..., None], (G, N) + D.shape[-2:]), metric6
 
 
 def max_wrench_batch(
@@ -737,20 +751,25 @@ def max_wrench_batch(
     grasps, R, t, D, metric6 = _inputs(
         grasps, rotations, translations, directions, rows, torque_scale
     )
-    progs = [force_program(g) for g in grasps]
-    shapes = {(p.W.shape, p.A_ub.shape, p.limit_names and len(p.limit_names)) for p in progs}
+    progs = force_programs(grasps)
+    # grasps that share their pyramids share W's shape and the limit rows too (force_programs):
+    # the checks below look at one program of each such group
+    distinct = list({(id(p.A_ub), id(p.normal)): p for p in progs}.values())
+    shapes = {(p.W.shape, p.A_ub.shape, p.limit_names and len(p.limit_names)) for p in distinct}
     if len(shapes) != 1:
         raise ValueError(
             "grasps of one batch need the same contacts count, sides and kinds of limits"
         )
-    if not all(p.bounded for p in progs):
+    if not all(p.bounded for p in distinct):
         raise ValueError(
             "every grasp needs a normal-force or total-force limit (else w* is unbounded)"
         )
-    normal_only = all(_normal_limits_only(p) for p in progs)
+    normal_only = all(_normal_limits_only(p) for p in distinct)
+    gidx, t_c = _placement(R, t)
+    sets = (gidx, t_c, *_set_keys(t_c, rows, gidx))
     if method == "auto":  # soft fingers: 3-D sets, the simplex (benchmarks/bench_soft_map.py)
-        if len(rows) == 3 and normal_only and not any(c.soft for g in grasps for c in g.contacts):
-            method = "support" if _support_pays(progs, R, t, rows, D.shape[2]) else "simplex"
+        if len(rows) == 3 and normal_only and not any(g.soft for g in grasps):
+            method = "support" if _support_pays(progs, sets, rows, D.shape[2]) else "simplex"
         elif len(rows) == 6 and normal_only and grasps[0].n_contacts == 2:
             method = "hull"
         else:
@@ -760,7 +779,7 @@ def max_wrench_batch(
     if method == "support" and len(rows) != 3:
         raise ValueError("method 'support' needs three prescribed rows ('moment' or 'force')")
     built = {id(g): p for g, p in zip(grasps, progs, strict=True)}
-    job = _Job(R, t, D, rows, metric6, method, torque_scale, built)
+    job = _Job(R, t, D, rows, metric6, method, torque_scale, built, sets)
     solve = partial(_solve, job)  # grasps -> values
     if (elliptic := any(has_elliptic(g) for g in grasps)) and all(map(certifiable, grasps)):
         inner, _, gap, n_fb = ellipse_bounds(solve, grasps, ellipse_tol)
@@ -781,15 +800,19 @@ class _Job:
     method: str
     torque_scale: float
     programs: dict  # id(grasp) -> its ForceProgram, for the batch's own grasps (built once)
+    sets: tuple  # the placements' projected sets (_Batch.sets)
 
 
 def _solve(job: _Job, grasps):
     """Values ``(G, N, n_t)`` and HiGHS fallbacks of the pyramid model by one chosen method."""
-    progs = [job.programs.get(id(g)) or force_program(g) for g in grasps]
+    # other grasps than the batch's own (ellipse_bounds' refined pyramids): built together
+    missing = [g for g in grasps if id(g) not in job.programs]
+    made = dict(zip(map(id, missing), force_programs(missing), strict=True))
+    progs = [job.programs.get(id(g)) or made[id(g)] for g in grasps]
     rows, metric6, method = job.rows, job.metric6, job.method
     metric = metric6[rows]
     Dl = _placed_directions(job.R, job.t, job.D, rows, metric if len(rows) == 3 else metric6)
-    b = _Batch(job.R, job.t, Dl, rows, metric)
+    b = _Batch(job.R, job.t, Dl, rows, metric, job.sets)
     n_fb = 0
     if method == "support":
         values, flat = _by_support(progs, grasps, b)
@@ -800,7 +823,8 @@ def _solve(job: _Job, grasps):
         values = _by_hull(progs, grasps, b, job.torque_scale)
     else:
         values, n_fb = _by_simplex(progs, grasps, b)
-    scale = np.array([max(1.0, float(np.abs(p.W).max()) * float(p.b_ub.max())) for p in progs])
+    W_max = np.abs(np.array([p.W for p in progs])).max(axis=(1, 2))
+    scale = np.maximum(1.0, W_max * np.array([p.b_ub for p in progs]).max(axis=1))
     values = np.where(values <= 1e-9 * scale[:, None, None], 0.0, values)
     return values, n_fb
 

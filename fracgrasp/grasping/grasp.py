@@ -54,10 +54,13 @@ __all__ = [
     "InternalForces",
     "adjoint",
     "antipodal_grasp",
+    "contact_geometry",
     "contact_pyramid",
+    "grasp_matrices",
     "grasp_matrix",
     "internal_forces",
     "primitive_wrenches",
+    "pyramid_keys",
     "skew",
     "soft_finger_generators",
 ]
@@ -282,6 +285,8 @@ class Grasp:
     conservative_cones: bool = True
     max_total_normal_force: float | None = None
     _pyramids: tuple = field(init=False, repr=False)
+    _generators: tuple = field(init=False, repr=False)  # pyramids' generators, read per batch
+    _soft: bool = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         contacts = tuple(self.contacts)
@@ -332,6 +337,8 @@ class Grasp:
             for c in contacts
         )
         object.__setattr__(self, "_pyramids", pyrs)
+        object.__setattr__(self, "_generators", tuple(p[0] for p in pyrs))
+        object.__setattr__(self, "_soft", any(c.soft for c in contacts))
 
     def _checked_actuator_limits(self) -> np.ndarray:
         """``actuator_limits`` as ``(n_a, 2)`` pairs ``[lower <= 0 <= upper]`` (needs the jacobian)."""
@@ -358,12 +365,12 @@ class Grasp:
     @property
     def pyramids(self) -> tuple:
         """Per contact: ``(n_s, 3)`` generators ``[t_x, t_y, 1]`` in the contact frame."""
-        return tuple(p[0] for p in self._pyramids)
+        return self._generators
 
     @property
     def soft(self) -> bool:
         """True when some contact is a soft finger (``G`` then has 4 columns for it)."""
-        return any(c.soft for c in self.contacts)
+        return self._soft
 
     @property
     def contact_widths(self) -> tuple:
@@ -507,6 +514,27 @@ def grasp_matrix(grasp: Grasp) -> np.ndarray:
     return np.hstack(blocks)
 
 
+def grasp_matrices(grasps) -> np.ndarray:
+    """Eq. (1) for many grasps of the same contact widths: ``(k, 6, sum widths)``, one stacked
+    product instead of one :func:`grasp_matrix` each (equal to it up to round-off).
+
+    Examples
+    --------
+    >>> gs = [antipodal_grasp(0.01, 0.5, roll_rad=a) for a in (0.0, 0.7)]
+    >>> G = grasp_matrices(gs)
+    >>> G.shape, bool(np.allclose(G[1], grasp_matrix(gs[1]), rtol=0, atol=1e-16))
+    ((2, 6, 6), True)
+    """
+    grasps = list(grasps)
+    if any(g.soft for g in grasps):  # a soft finger's extra column: one grasp at a time
+        return np.array([grasp_matrix(g) for g in grasps])
+    frames, pos = contact_geometry(grasps)  # (k, n, 3, 3), (k, n, 3)
+    # the blocks [R_i; [p_i]x R_i]: column j of [p]x R is p x R[:, j]
+    moment = np.cross(pos[:, :, None, :], np.swapaxes(frames, -1, -2)).swapaxes(-1, -2)
+    blocks = np.concatenate([frames, moment], axis=-2)  # (k, n, 6, 3)
+    return np.concatenate(list(np.moveaxis(blocks, 1, 0)), axis=-1)
+
+
 def primitive_wrenches(grasp: Grasp) -> np.ndarray:
     """Primitive wrenches of the pyramids: column ``(i, k)`` is ``G_i g_ik`` (6 x n_c n_s).
 
@@ -517,6 +545,47 @@ def primitive_wrenches(grasp: Grasp) -> np.ndarray:
     starts = np.concatenate([[0], np.cumsum(grasp.contact_widths)])
     cols = [G[:, starts[i] : starts[i + 1]] @ gens.T for i, gens in enumerate(grasp.pyramids)]
     return np.hstack(cols)
+
+
+def contact_geometry(grasps) -> tuple[np.ndarray, np.ndarray]:
+    """The contact frames ``(k, n_c, 3, 3)`` and positions ``(k, n_c, 3)`` of ``k`` grasps of
+    ``n_c`` contacts each, stacked (one copy of each contact's arrays, for a batch's products).
+
+    Examples
+    --------
+    >>> frames, pos = contact_geometry([antipodal_grasp(0.01, 0.3), antipodal_grasp(0.02, 0.3)])
+    >>> frames.shape, pos[1, 0].tolist()
+    ((2, 2, 3, 3), [0.02, 0.0, 0.0])
+    """
+    contacts = [c for g in grasps for c in g.contacts]
+    k = len(grasps)
+    # np.array of equal-shaped arrays: a third of np.stack's time on a map's thousand contacts
+    frames = np.array([c._frame for c in contacts]).reshape(k, -1, 3, 3)
+    return frames, np.array([c.position for c in contacts]).reshape(k, -1, 3)
+
+
+def pyramid_keys(grasps) -> list[tuple]:
+    """Per grasp, its pyramids by value: the bytes of each contact's generators.
+
+    Grasps with equal keys have the same columns of pyramid coordinates (eq. 11), so a batch
+    may share what depends on them.  The bytes are read once per distinct set of generator
+    arrays: grasps of one friction share the arrays that the friction module caches.
+
+    Examples
+    --------
+    >>> a, b = antipodal_grasp(0.01, 0.3), antipodal_grasp(0.02, 0.3)
+    >>> ka, kb, kc = pyramid_keys([a, b, antipodal_grasp(0.01, 0.4)])
+    >>> ka == kb, ka == kc
+    (True, False)
+    """
+    by_id: dict = {}  # ids are valid while ``grasps`` holds the grasps
+    keys = []
+    for g in grasps:
+        ids = tuple(map(id, g.pyramids))
+        if (key := by_id.get(ids)) is None:
+            key = by_id[ids] = tuple(p.tobytes() for p in g.pyramids)
+        keys.append(key)
+    return keys
 
 
 @dataclass(frozen=True, eq=False)

@@ -45,7 +45,14 @@ import numpy as np
 from scipy.optimize import linprog
 
 from .edge_structure import SPAN_TOL
-from .grasp import Grasp, grasp_matrix, internal_forces, primitive_wrenches
+from .grasp import (
+    Grasp,
+    grasp_matrices,
+    grasp_matrix,
+    internal_forces,
+    primitive_wrenches,
+    pyramid_keys,
+)
 from .wrench_space import (
     components_rows,
     force_closure,
@@ -60,6 +67,7 @@ __all__ = [
     "MaxWrench",
     "contact_forces",
     "force_program",
+    "force_programs",
     "grasp_quality",
     "max_wrench",
     "task_equality",
@@ -128,16 +136,15 @@ def force_program(grasp: Grasp) -> ForceProgram:
         to_local[3 * i : 3 * i + 3, start : start + len(gens)] = gens[:, :3].T
         normal[i, start : start + len(gens)] = 1.0
         start += len(gens)
-    rows, rhs, names = [], [], []
+    rows: list[np.ndarray] = []
+    rhs: list[float] = []
+    names = list(_limit_names(grasp))
     if grasp.max_normal_force is not None:
-        for i, f in enumerate(grasp.max_normal_force):
-            rows.append(normal[i])
-            rhs.append(f)
-            names.append(f"f_n,{i + 1} <= {f:g} N")
+        rows.extend(normal)
+        rhs.extend(grasp.max_normal_force)
     if grasp.max_total_normal_force is not None:
         rows.append(normal.sum(axis=0))
         rhs.append(grasp.max_total_normal_force)
-        names.append(f"sum f_n <= {grasp.max_total_normal_force:g} N")
     if grasp.actuator_limits is not None:
         act = cast(np.ndarray, grasp.actuation_matrix) @ to_local  # limits need a jacobian
         for j, (lo, hi) in enumerate(grasp.actuator_limits):
@@ -153,6 +160,83 @@ def force_program(grasp: Grasp) -> ForceProgram:
     return ForceProgram(
         W, to_local, normal, A_ub, np.array(rhs, dtype=float), tuple(names), grasp.pyramid_kind
     )
+
+
+def force_programs(grasps) -> list[ForceProgram]:
+    """:func:`force_program` of many grasps, built together where they share their pyramids.
+
+    A map hands the engine hundreds of placements of a few canonical grasps, or hundreds of
+    grasps of one hand on one crop: their pyramids are the same arrays (the friction module
+    caches them), so the coordinates ``to_local``, ``normal`` and the limit rows are one set of
+    read-only arrays shared by the group, and the primitive wrenches of the whole group are one
+    stacked product.  Grasps with soft fingers or actuator limits (their rows need each grasp's
+    jacobian) get :func:`force_program` one at a time.  Each program equals
+    :func:`force_program`'s: the same arrays, ``W`` to round-off (the same products, summed by
+    a stacked matmul).
+
+    Examples
+    --------
+    >>> from fracgrasp.grasping.grasp import antipodal_grasp
+    >>> gs = [antipodal_grasp(r, 0.3, n_sides=6, max_normal_force=5.0) for r in (0.01, 0.02)]
+    >>> progs = force_programs(gs)
+    >>> [bool(np.allclose(p.W, force_program(g).W, rtol=0, atol=1e-15)) for p, g in zip(progs, gs)]
+    [True, True]
+    >>> progs[0].A_ub is progs[1].A_ub, progs[1].limit_names
+    (True, ('f_n,1 <= 5 N', 'f_n,2 <= 5 N'))
+    """
+    grasps = list(grasps)
+    out: list = [None] * len(grasps)
+    groups: dict = {}  # equal pyramids and the same kinds of limits -> grasps
+    for g, (grasp, key) in enumerate(zip(grasps, pyramid_keys(grasps), strict=True)):
+        if grasp.soft or grasp.actuator_limits is not None:
+            out[g] = force_program(grasp)
+        else:
+            limits = (grasp.max_normal_force is not None, grasp.max_total_normal_force is not None)
+            groups.setdefault((key, limits), []).append(g)
+    for idx in groups.values():
+        if len(idx) == 1:
+            out[idx[0]] = force_program(grasps[idx[0]])
+            continue
+        for g, prog in zip(idx, _group_programs([grasps[g] for g in idx]), strict=True):
+            out[g] = prog
+    return out
+
+
+def _group_programs(grasps: list) -> list[ForceProgram]:
+    """:func:`force_program` of point-contact grasps with equal pyramids and kinds of limits."""
+    first = grasps[0]
+    pyramids = first.pyramids
+    G = grasp_matrices(grasps)  # (k, 6, 3 n): point contacts, three columns each
+    W = np.concatenate([G[:, :, 3 * i : 3 * i + 3] @ g.T for i, g in enumerate(pyramids)], axis=-1)
+    template = force_program(first)  # the group's shared coordinates and limit rows
+    to_local, normal, A_ub = template.to_local, template.normal, template.A_ub
+    for arr in (to_local, normal, A_ub):
+        arr.setflags(write=False)
+    names: dict = {}  # limit values -> their names (a map's grasps share a few)
+    progs = []
+    for grasp, w in zip(grasps, W, strict=True):
+        rhs = []
+        if grasp.max_normal_force is not None:
+            rhs.extend(grasp.max_normal_force.tolist())
+        if grasp.max_total_normal_force is not None:
+            rhs.append(grasp.max_total_normal_force)
+        key = tuple(rhs)
+        if (found := names.get(key)) is None:
+            found = names[key] = (np.array(rhs, dtype=float), _limit_names(grasp))
+            found[0].setflags(write=False)
+        b_ub, limit_names = found
+        progs.append(ForceProgram(w, to_local, normal, A_ub, b_ub, limit_names, template.pyramid))
+    return progs
+
+
+def _limit_names(grasp: Grasp) -> tuple:
+    """The names of the normal-force rows of :func:`force_program` (no actuator rows)."""
+    names: list[str] = []
+    if grasp.max_normal_force is not None:
+        names.extend(f"f_n,{i + 1} <= {f:g} N" for i, f in enumerate(grasp.max_normal_force))
+    if grasp.max_total_normal_force is not None:
+        names.append(f"sum f_n <= {grasp.max_total_normal_force:g} N")
+    return tuple(names)
 
 
 def _forces(grasp: Grasp, prog: ForceProgram, alpha: np.ndarray):
