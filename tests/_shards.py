@@ -24,6 +24,16 @@ WEIGHTS_FILE = Path(__file__).with_name("shard_weights.json")
 --durations=0 > d.txt`` and ``python tests/_shards.py d.txt``."""
 
 
+SHARED = (
+    ("tests/test_riglogs.py", "tests/test_plots.py", "tests/test_rigsim.py"),
+    ("tests/test_robots.py", "tests/test_grippers.py"),
+    ("tests/test_conic_data.py", "tests/test_quality.py", "tests/test_planner.py"),
+)
+"""Files that share a session's one-off work, each group to one shard so that it is done once:
+the shipped rig logs (``shipped_rig_logs_read``, tests/conftest.py, ~0.6 s), the Panda model
+(``panda_robot``, ~0.6 s), and cvxpy (the files that solve through it; its import is ~0.7 s)."""
+
+
 def parse_shard(text: str) -> tuple[int, int]:
     """``"k/n"`` as ``(k, n)``, 0 <= k < n; anything else is refused with the variable named."""
     try:
@@ -42,21 +52,36 @@ def load_weights(path: Path = WEIGHTS_FILE) -> dict[str, float]:
     return {str(k): float(v) for k, v in json.loads(path.read_text()).items()}
 
 
-def assign(files: Iterable[str], n: int, weights: dict[str, float]) -> dict[str, int]:
+def assign(
+    files: Iterable[str], n: int, weights: dict[str, float], groups: Iterable[Iterable[str]] = ()
+) -> dict[str, int]:
     """Each file's shard (0 .. n-1): longest first to the least loaded shard (ties: lowest k).
+
+    The files of one of ``groups`` (those among ``files``) go together, as one file of their
+    summed weight.
 
     >>> assign(["a", "b", "c", "d"], 2, {"a": 5.0, "b": 3.0, "c": 2.0, "d": 1.0})
     {'a': 0, 'b': 1, 'c': 1, 'd': 0}
+    >>> assign(["a", "b", "c", "d"], 2, {"a": 5.0, "b": 3.0, "c": 2.0, "d": 1.0}, [("b", "d")])
+    {'a': 0, 'b': 1, 'c': 1, 'd': 1}
     """
     names = sorted(set(files))
     w = {f: weights.get(f, default_weight(f, weights)) for f in names}
+    unit_of = {f: (f,) for f in names}
+    for group in groups:
+        members = tuple(sorted({f for f in group if f in w}))
+        twice = [f for f in members if len(unit_of[f]) > 1]
+        if twice:
+            raise ValueError(f"groups: {twice} in more than one group")
+        unit_of.update((f, members) for f in members)
+    units = sorted(set(unit_of.values()), key=lambda u: (-sum(w[f] for f in u), u))
     load = [0.0] * n
     shard: dict[str, int] = {}
-    for f in sorted(names, key=lambda f: (-w[f], f)):
+    for unit in units:
         k = min(range(n), key=lambda i: (load[i], i))
-        shard[f] = k
-        load[k] += w[f]
-    return shard
+        shard.update((f, k) for f in unit)
+        load[k] += sum(w[f] for f in unit)
+    return {f: shard[f] for f in names}
 
 
 def default_weight(name: str, weights: dict[str, float]) -> float:

@@ -11,6 +11,7 @@ import hashlib
 import os
 import pickle
 import sys
+import warnings
 from pathlib import Path
 
 # The package and the test modules keep their bytecode (__pycache__, ignored by git) from run to
@@ -46,7 +47,7 @@ def _shard() -> tuple[int | None, dict[str, int] | None]:
         k, n = _shards.parse_shard(text)
     except ValueError as exc:
         raise pytest.UsageError(str(exc)) from None
-    return k, _shards.assign(_shards.candidate_files(), n, _shards.load_weights())
+    return k, _shards.assign(_shards.candidate_files(), n, _shards.load_weights(), _shards.SHARED)
 
 
 SHARD, SHARD_FILES = _shard()
@@ -123,11 +124,20 @@ def tomato_section():
 
 
 @pytest.fixture(scope="session")
-def shipped_rig_logs():
-    """The shipped rig logs (``data/rig_logs``) and their sliding table, read once a session
-    (~0.6 s; test_plots and test_rigsim read the same files).  Module fixtures shared them
-    before, so no test changes them."""
-    logs = fg.load_rig_logs(RIG_LOG_DIR)
+def shipped_rig_logs_read():
+    """The shipped rig logs (``data/rig_logs``) as read once a session (~0.6 s; test_riglogs,
+    test_plots and test_rigsim read the same files) and every warning the reading raised:
+    ``(logs, warnings)``.  Module fixtures shared them before, so no test changes them."""
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        logs = fg.load_rig_logs(RIG_LOG_DIR)
+    return logs, tuple(caught)
+
+
+@pytest.fixture(scope="session")
+def shipped_rig_logs(shipped_rig_logs_read):
+    """The shipped rig logs and their sliding table (:func:`shipped_rig_logs_read`)."""
+    logs, _ = shipped_rig_logs_read
     return logs, fg.sliding_table(logs)
 
 

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from tiers import property_tiers
 
 from fracgrasp.crop import calibration as cal
 from fracgrasp.crop.detachment import ABSCISSION_MODEL, detachment_load
@@ -28,8 +29,7 @@ TABLE = {rec.name: rec for rec in read_crop_table()}
 positive = st.floats(0.1, 10.0)
 
 
-@given(a=positive, s_t=positive, t_s=positive)
-def test_pure_loads_are_the_closed_forms_and_lie_on_the_surface(a, s_t, t_s):
+def pure_loads_are_the_closed_forms_and_lie_on_the_surface(a, s_t, t_s):
     j = AbscissionJoint(a * 1e-3, s_t * 1e6, t_s * 1e6)
     r = a * 1e-3
     assert j.pull_force() == pytest.approx(s_t * 1e6 * math.pi * r**2, rel=1e-12)
@@ -40,6 +40,20 @@ def test_pure_loads_are_the_closed_forms_and_lie_on_the_surface(a, s_t, t_s):
     assert j.failure_index(bending=j.bending_moment()) == pytest.approx(1.0, rel=1e-12)
     # F / M_t = 2 sigma_t / (tau_s a): free, unlike the uniform beam's 2 / c
     assert j.pull_force() / j.twist_moment() == pytest.approx(2 * s_t / (t_s * r), rel=1e-12)
+
+
+# one body in both tiers (tests/tiers.py): its first 25 examples here, all 100 in the slow tier
+(
+    test_pure_loads_are_the_closed_forms_and_lie_on_the_surface,
+    test_pure_loads_are_the_closed_forms_and_lie_on_the_surface_100,
+) = property_tiers(
+    pure_loads_are_the_closed_forms_and_lie_on_the_surface,
+    a=positive,
+    s_t=positive,
+    t_s=positive,
+    examples=100,
+    default=25,
+)
 
 
 @settings(max_examples=50)

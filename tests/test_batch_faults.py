@@ -181,16 +181,24 @@ def test_a_dead_worker_fails_its_report_and_the_batch_goes_on(tmp_path):
     _linked_reports_are_intact(out)
 
 
-def test_a_report_whose_output_is_truncated_or_deleted_is_redone_not_linked(tmp_path):
+DAMAGES = {
+    "truncated": lambda f: f.write_bytes(f.read_bytes()[:100]),
+    "emptied": lambda f: f.write_bytes(b""),
+    "deleted": lambda f: f.unlink(),
+}
+"""What can happen to a written report's page between two runs."""
+
+
+# a truncated page in the default tier, an emptied and a deleted one in the slow tier
+@pytest.mark.parametrize(
+    "damages", [("truncated",), pytest.param(("emptied", "deleted"), marks=pytest.mark.slow)]
+)
+def test_a_report_whose_output_is_truncated_or_deleted_is_redone_not_linked(tmp_path, damages):
     table = _table(tmp_path, ["a"])
     out = tmp_path / "out"
     _run(batch.crop_jobs(table, overrides=TINY), out)
-    for damage in (
-        lambda f: f.write_bytes(f.read_bytes()[:100]),
-        lambda f: f.write_bytes(b""),
-        lambda f: f.unlink(),
-    ):
-        damage(out / "a" / "a.html")
+    for name in damages:
+        DAMAGES[name](out / "a" / "a.html")
         (res,) = _run(batch.crop_jobs(table, overrides=TINY), out)
         assert not res.skipped and res.status == "ok"
         _linked_reports_are_intact(out)

@@ -656,8 +656,7 @@ def test_pure_axial_yield_at_strength_times_area(c):
     assert not fails(_DUCT, s, 0.0, 0.0, F=F * (1 - 1e-9))
 
 
-@given(st.floats(0.0, math.pi / 2))
-def test_axial_and_torsion_on_the_von_mises_ellipse(psi):
+def axial_and_torsion_on_the_von_mises_ellipse(psi):
     # (sigma_axial / S_y)^2 + 3 (tau / S_y)^2 = 1, sigma_axial = S_y cos psi, tau = S_y sin psi / sqrt 3.
     S_y = _DUCT.S_y
     sigma_a, tau = S_y * math.cos(psi), S_y * math.sin(psi) / math.sqrt(3.0)
@@ -668,6 +667,18 @@ def test_axial_and_torsion_on_the_von_mises_ellipse(psi):
     F, M_t = sigma_a * s.area, tau * s.P / s.c
     assert fg.fails(_DUCT, s, 0.0, M_t * (1 + 1e-9), F=F * (1 + 1e-9))
     assert not fg.fails(_DUCT, s, 0.0, M_t * (1 - 1e-9), F=F * (1 - 1e-9))
+
+
+# one body in both tiers (tests/tiers.py): its first 25 examples here, all 100 in the slow tier
+(
+    test_axial_and_torsion_on_the_von_mises_ellipse,
+    test_axial_and_torsion_on_the_von_mises_ellipse_100,
+) = property_tiers(
+    axial_and_torsion_on_the_von_mises_ellipse,
+    st.floats(0.0, math.pi / 2),
+    examples=100,
+    default=25,
+)
 
 
 @given(st.floats(0.0, 1e9), st.floats(0.0, 1e9))

@@ -196,13 +196,16 @@ def test_paper_pyramid_generators_lie_on_the_curve(table2):
     np.testing.assert_allclose(np.mod(phi, 2 * np.pi), 2 * np.pi * np.arange(15) / 15, atol=1e-12)
 
 
-def test_exact_edge_check_agrees_with_a_dense_grid(table2):
+# the paper's 15 sides in the default tier; 5 and 7 sides (the same check) in the slow tier
+@pytest.mark.parametrize(
+    "n", [pytest.param(5, marks=pytest.mark.slow), pytest.param(7, marks=pytest.mark.slow), 15]
+)
+def test_exact_edge_check_agrees_with_a_dense_grid(table2, n):
     for f in table2.values():
-        for n in (5, 7, 15):
-            pyr = friction_pyramid(f, n)
-            grid = pyr.overclaim(np.linspace(0, 2 * np.pi, 400001)).max()
-            assert grid <= pyr.paper_overclaim * (1 + 1e-12)
-            assert grid == pytest.approx(pyr.paper_overclaim, rel=1e-8)
+        pyr = friction_pyramid(f, n)
+        grid = pyr.overclaim(np.linspace(0, 2 * np.pi, 400001)).max()
+        assert grid <= pyr.paper_overclaim * (1 + 1e-12)
+        assert grid == pytest.approx(pyr.paper_overclaim, rel=1e-8)
 
 
 def test_tomato_paper_pyramid_overclaims_and_conservative_does_not(table2):

@@ -34,6 +34,13 @@ from fracgrasp.physics.agreement import study_case
 SHIFTS = (1e-9, 1e-8, 1e-7, 1e-6, 1e-5, 1e-4)
 """Tip moves off the exact antipodal pair, m (issue 17 §5: 1e-9 to 1e-4 m)."""
 
+SHIFT_TIERS = [
+    pytest.param((1e-9, 1e-7, 1e-4), id="ends"),
+    pytest.param((1e-8, 1e-6, 1e-5), id="between", marks=pytest.mark.slow),
+]
+"""The shifts of a moved-tip test in two tiers, each shift in one: both ends of the range and
+1e-7 m in the default tier, the other three in the slow tier (together :data:`SHIFTS`)."""
+
 REL = 1e-6
 """Relative tolerance of the bounds and of the engine agreement (the solvers agree to ~1e-9)."""
 
@@ -112,7 +119,8 @@ def _check(grasp: fg.Grasp, d, methods=("auto",)) -> fg.MaxWrench:
     "n_sides",
     [pytest.param(4, marks=pytest.mark.slow), 15, pytest.param(64, marks=pytest.mark.slow)],
 )
-def test_antipodal_pair_with_a_moved_tip_keeps_its_value(n_sides):
+@pytest.mark.parametrize("shifts", SHIFT_TIERS)
+def test_antipodal_pair_with_a_moved_tip_keeps_its_value(n_sides, shifts):
     """Issue 17 §5: one tip of ``antipodal_grasp(0.01, 0.5)`` moved along z, force along y.
 
     At the exact pair the y force is friction at both tips, ``2 mu f = 10`` N in the cone and
@@ -125,7 +133,7 @@ def test_antipodal_pair_with_a_moved_tip_keeps_its_value(n_sides):
     phi = (np.pi / 2) % step
     exact = 10.0 * np.cos(np.pi / n_sides) / np.cos(phi - np.pi / n_sides)
     assert fg.max_wrench(g0, [0, 1.0, 0, 0, 0, 0]).value == pytest.approx(exact, rel=1e-9)
-    for h in SHIFTS:
+    for h in shifts:
         g = _moved(g0, [[0, 0, h], [0, 0, 0]])
         # the engine's L-inf hull (its method for two tips) of two 64-gons takes seconds a call
         res = _check(g, _in_span(g, [0, 1.0, 0, 0, 0, 0]), () if n_sides > 16 else ("auto",))
@@ -133,7 +141,8 @@ def test_antipodal_pair_with_a_moved_tip_keeps_its_value(n_sides):
         assert abs(res.value - exact) <= exact * 2 * h / 0.01, (h, res.value)
 
 
-def test_study_case_zero_with_a_moved_tip_keeps_its_value_or_says_why():
+@pytest.mark.parametrize("shifts", SHIFT_TIERS)
+def test_study_case_zero_with_a_moved_tip_keeps_its_value_or_says_why(shifts):
     """Study case 0 (two tips) with its first tip moved ``h`` along a fixed oblique axis.
 
     The direction projected onto the moved grasp's span keeps the unmoved value to ``h / size``;
@@ -144,7 +153,7 @@ def test_study_case_zero_with_a_moved_tip_keeps_its_value_or_says_why():
     assert base.status == "ok" and base.value > 0
     size = max(np.linalg.norm(c.position) for c in g0.contacts)
     axis = np.array([1.0, 2.0, 3.0]) / np.sqrt(14.0)
-    for h in SHIFTS:
+    for h in shifts:
         moves = np.zeros((g0.n_contacts, 3))
         moves[0] = h * axis
         g = _moved(g0, moves)
@@ -177,7 +186,8 @@ LIMITS = {
 @pytest.mark.parametrize(
     "limits", [k if k == "budget" else pytest.param(k, marks=pytest.mark.slow) for k in LIMITS]
 )
-def test_batched_simplex_keeps_the_value_of_a_moved_antipodal_pair(limits, n_sides):
+@pytest.mark.parametrize("shifts", SHIFT_TIERS)
+def test_batched_simplex_keeps_the_value_of_a_moved_antipodal_pair(limits, n_sides, shifts):
     """The engine's batched simplex (``method='simplex'``, and ``'auto'``, which picks it for a
     budget or actuator limits) on the pair of the test above, a tip moved 1e-9..1e-4 m along z:
     inside the SOCP's pyramid gap (so never 0 next to a cone of 10 N or 2 N·m) and equal to
@@ -186,7 +196,7 @@ def test_batched_simplex_keeps_the_value_of_a_moved_antipodal_pair(limits, n_sid
     base = fg.max_wrench(g0, [0, 1.0, 0, 0, 0, 0])
     assert base.status == "ok" and base.value > 1.0
     methods = ("simplex",) if limits == "normal" else ("simplex", "auto")
-    for h in SHIFTS:
+    for h in shifts:
         g = _moved(g0, [[0, 0, h], [0, 0, 0]])
         res = _check(g, _in_span(g, [0, 1.0, 0, 0, 0, 0]), methods)
         assert res.status == "ok" and abs(res.value - base.value) <= base.value * 2 * h / 0.01
@@ -239,3 +249,8 @@ def random_grasps_with_moved_tips_stay_in_the_pyramid_gap_and_agree_with_the_eng
         max_size=4,
     ),
 )
+
+
+def test_the_two_tiers_of_shifts_are_every_shift_once():
+    tiers = [s for p in SHIFT_TIERS for s in p.values[0]]
+    assert sorted(tiers) == sorted(SHIFTS) and len(set(tiers)) == len(tiers)

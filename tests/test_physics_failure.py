@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from tiers import slow_except
 
 from fracgrasp.crop.table import load_crops
 from fracgrasp.experiment.failurelogs import load_failure_log, write_failure_log
@@ -15,8 +16,15 @@ def _paper_run(name: str, quality: float) -> dict:
     return fm.run_case(fm.paper_case(name, quality))
 
 
-@pytest.mark.parametrize("name", ["steel", "wood", "tomato"])
-@pytest.mark.parametrize("quality", [0.5, 2.0])
+# the tomato's two cases in the default tier (other tests read them too); steel's and wood's in
+# the slow tier (the default tier's steel slip at Q 0.4 and wood break at Q 1.5 are their kind)
+@pytest.mark.parametrize(
+    "quality, name",
+    slow_except(
+        [(q, n) for q in (0.5, 2.0) for n in ("steel", "wood", "tomato")],
+        [(0.5, "tomato"), (2.0, "tomato")],
+    ),
+)
 def test_paper_case_breaks_iff_q_at_least_one(name, quality, computed):
     row = computed("failure_motion_case", _paper_run, name, quality)
     assert row["simulated"] == ("broke" if quality >= 1 else "slipped"), row["reason"]

@@ -215,14 +215,25 @@ def _sphere_map(tasks, mu=0.5, f=10.0, n_sides=64, method="auto", rolls=None):
     return fg.quality_map(sites, mu, tasks, f, az, rolls, opts)
 
 
-def test_axial_rows_map_agrees_with_one_lp_per_candidate():
+AXIAL_TASKS = {
+    "pull": PULL,
+    "twist_and_pull": [0, 0, -20.0, 0, 0, 0.15],
+    "bend_and_pull": [0, 0, -5.0, 0.08, 0, 0],
+    "bend_twist_and_pull": [0, 0, -5.0, 0.05, 0, 0.1],
+}
+
+
+# the pull alone and with both moments in the default tier; with one moment in the slow tier
+@pytest.mark.parametrize(
+    "names",
+    [
+        ("pull", "bend_twist_and_pull"),
+        pytest.param(("twist_and_pull", "bend_and_pull"), marks=pytest.mark.slow),
+    ],
+)
+def test_axial_rows_map_agrees_with_one_lp_per_candidate(names):
     """The batched simplex on (F_z, M) at every azimuth against one HiGHS LP per candidate."""
-    tasks = {
-        "pull": PULL,
-        "twist_and_pull": [0, 0, -20.0, 0, 0, 0.15],
-        "bend_and_pull": [0, 0, -5.0, 0.08, 0, 0],
-        "bend_twist_and_pull": [0, 0, -5.0, 0.05, 0, 0.1],
-    }
+    tasks = {n: AXIAL_TASKS[n] for n in names}
     fast = _sphere_map(tasks, n_sides=8)
     slow = _sphere_map(tasks, n_sides=8, method="lp")
     assert fast.method == "simplex" and slow.method == "lp"

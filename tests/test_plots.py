@@ -496,7 +496,15 @@ def _overlaps(ax, draw: bool = True) -> list[tuple[str, str]]:
     return [(a, b) for (a, p), (b, q) in itertools.combinations(boxes, 2) if p.overlaps(q)]
 
 
-@pytest.mark.parametrize("n_stem, n_body", [(2, 4), (8, 16), (20, 40)])
+# the report's 24 sites in the default tier; fewer (2 + 4) and more (20 + 40) in the slow tier
+@pytest.mark.parametrize(
+    "n_stem, n_body",
+    [
+        pytest.param(2, 4, marks=pytest.mark.slow),
+        (8, 16),
+        pytest.param(20, 40, marks=pytest.mark.slow),
+    ],
+)
 def test_q_map_site_labels_do_not_overlap(n_stem, n_body):
     # issue 20: the report's Q map (24 sites in a 5.5 in panel) had its labels on top of each other
     plan = _stand_in_plan(n_stem, n_body)

@@ -21,7 +21,6 @@ from fracgrasp.friction.riglogs import (
     extract_sliding,
     finger_forces,
     load_rig_log,
-    load_rig_logs,
     read_log_header,
     sliding_table,
     write_rig_log,
@@ -433,12 +432,11 @@ def test_a_column_given_twice_is_refused(good_log):
         load_rig_log(good_log)
 
 
-def test_the_shipped_logs_load_without_warnings():
-    from fracgrasp.friction.rigsim import RIG_LOG_DIR
-
-    with warnings.catch_warnings():
-        warnings.simplefilter("error")
-        logs = load_rig_logs(RIG_LOG_DIR, strict=True)
+def test_the_shipped_logs_load_without_warnings(shipped_rig_logs_read):
+    # read once a session (tests/conftest.py), every warning recorded: what strict=True under
+    # warnings-as-errors refused is a finding (lg.warnings) or a recorded warning
+    logs, caught = shipped_rig_logs_read
+    assert [str(w.message) for w in caught] == []
     assert len(logs) == 45 and all(lg.warnings == () for lg in logs)
 
 

@@ -68,22 +68,36 @@ def test_rig_plan_follows_the_paper():
     assert paper.VALIDATION_DIRECTION_DEG["tomato"] in paper.FRICTION_DIRECTIONS_DEG["tomato"]
 
 
-def test_written_logs_say_simulated_and_reload(tmp_path):
-    paths = write_simulated_rig_logs(tmp_path, seed=3, materials=("tomato",))
-    assert len(paths) == len(rig_plan("tomato"))
+SHIPPED_STEEL = RIG_LOG_DIR / RigRun("steel", 90.0, 2.0, "identification").file_name
+"""A shipped log: its header's seed regenerates the steel logs (:func:`regenerated_steel`)."""
+
+
+@pytest.fixture(scope="module")
+def regenerated_steel(tmp_path_factory):
+    """The steel logs written again from :data:`SHIPPED_STEEL`'s header seed (simulated once for
+    both tests below, ~0.4 s): ``(seed, paths)``."""
+    seed = int(load_rig_log(SHIPPED_STEEL).metadata["seed"])
+    out = tmp_path_factory.mktemp("regenerated_steel")
+    return seed, write_simulated_rig_logs(out, seed=seed, materials=("steel",))
+
+
+def test_written_logs_say_simulated_and_reload(regenerated_steel):
+    seed, paths = regenerated_steel
+    assert len(paths) == len(rig_plan("steel"))
     for p in paths:
         assert "simulated" in p.name
         log = load_rig_log(p)
-        assert log.simulated and log.metadata["seed"] == "3" and log.material == "tomato"
+        assert log.simulated and log.metadata["seed"] == str(seed) and log.material == "steel"
         assert "simulated" in p.read_text().splitlines()[1]
 
 
-def test_regenerating_from_the_header_seed_reproduces_a_shipped_log(tmp_path):
-    shipped = load_rig_log(RIG_LOG_DIR / RigRun("steel", 90.0, 2.0, "identification").file_name)
-    seed = int(shipped.metadata["seed"])
-    again = write_simulated_rig_logs(tmp_path, seed=seed, materials=("steel",))
-    same = [p for p in again if p.name == shipped.path.name][0]
-    assert same.read_text() == shipped.path.read_text()
+def test_regenerating_from_the_header_seed_reproduces_a_shipped_log(regenerated_steel):
+    _, again = regenerated_steel
+    same = [p for p in again if p.name == SHIPPED_STEEL.name][0]
+    assert same.read_text() == SHIPPED_STEEL.read_text()
+    # and every other steel log of the same seed, byte for byte
+    for p in again:
+        assert p.read_text() == (RIG_LOG_DIR / p.name).read_text(), p.name
 
 
 def test_shipped_logs_are_small_and_complete():

@@ -11,6 +11,7 @@ import math
 
 import numpy as np
 import pytest
+from tiers import slow_except
 
 import fracgrasp as fg
 from fracgrasp.crop import models
@@ -59,8 +60,15 @@ def fruit_weight(m, g=9.81) -> float:
     return sc.DEFAULT_FRUIT_DENSITY * 4.0 / 3.0 * math.pi * f.body_radius**2 * f.polar * g
 
 
-@pytest.mark.parametrize("name", sorted(ROWS))
-@pytest.mark.parametrize("strategies", ["all", "paper"])
+# every row's whole set in the default tier, the paper set of an abscission row and a beam's
+# there too (the other rows' paper sets, a subset of the same rule's choice, in the slow tier)
+@pytest.mark.parametrize(
+    "strategies, name",
+    slow_except(
+        [(s, n) for s in ("all", "paper") for n in sorted(ROWS)],
+        [("all", n) for n in sorted(ROWS)] + [("paper", "apple"), ("paper", "tomato")],
+    ),
+)
 def test_the_scene_scores_the_plans_strategies_with_their_rows(name, strategies):
     m = models.crop_models(ROWS[name].validate())
     plan = {s.strategy: s for s in strategy_candidates(m, strategies) if s.scored}
@@ -167,8 +175,18 @@ def _today_tasks(scene, p, task=None):
     }
 
 
-@pytest.mark.parametrize("material", ["tomato", "steel", "wood"])
-@pytest.mark.parametrize("scene", ["", "truss_neighbours", "truss_harvest"])
+# each material and each scene once in the default tier (the diagonal), the rest slow
+@pytest.mark.parametrize(
+    "scene, material",
+    slow_except(
+        [
+            (s, m)
+            for s in ("", "truss_neighbours", "truss_harvest")
+            for m in ("tomato", "steel", "wood")
+        ],
+        [("", "steel"), ("truss_neighbours", "wood"), ("truss_harvest", "tomato")],
+    ),
+)
 def test_paper_rows_with_the_paper_strategies_are_unchanged(material, scene):
     m = models.crop_models(paper_row(material))
     s = sc.load_scene(scene, m.fruit) if scene else isolated(m)
@@ -301,7 +319,13 @@ def _agree(r: dict, plan):
     assert r["p_success"] == float(p)
 
 
-@pytest.mark.parametrize("name", ["apple", "cherry", "cucumber", "tomato_truss_robotiq"])
+# an abscission row and a beam row's report in the default tier, the other two in the slow tier
+@pytest.mark.parametrize(
+    "name",
+    slow_except(
+        ["apple", "cherry", "cucumber", "tomato_truss_robotiq"], ["apple", "tomato_truss_robotiq"]
+    ),
+)
 def test_the_reports_p_success_grasp_q_and_strategy_are_of_one_strategy(name):
     m = models.crop_models(row(name))
     plan = harvest.plan_harvest(m, scene=True)

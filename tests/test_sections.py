@@ -7,9 +7,10 @@ import math
 import numpy as np
 import pytest
 import scipy.sparse as sp
-from hypothesis import given, settings
+from hypothesis import given
 from hypothesis import strategies as st
 from scipy.sparse.linalg import spsolve
+from tiers import property_tiers
 
 import fracgrasp as fg
 from fracgrasp.mechanics.sections import (
@@ -81,14 +82,19 @@ def test_square_torsion_constant_is_not_the_polar_moment(wood_section):
     assert wood_section.torsion_constant / wood_section.side**4 == pytest.approx(0.1406, abs=1e-4)
 
 
-@given(w=lengths, h=lengths)
-def test_rectangle_polygon_agree(w, h):
+def rectangle_polygon_agree(w, h):
     r = RectangularSection(w, h)
     p = r.as_polygon()
     for name in ("area", "I", "I_y", "P", "c"):
         assert getattr(p, name) == pytest.approx(getattr(r, name), rel=1e-9)
     assert p.I_xy == pytest.approx(0.0, abs=1e-12 * r.P)
     assert p.max_bending_stress(1.0) == pytest.approx(r.max_bending_stress(1.0), rel=1e-9)
+
+
+# one body in both tiers (tests/tiers.py): its first 25 examples here, all 100 in the slow tier
+test_rectangle_polygon_agree, test_rectangle_polygon_agree_100 = property_tiers(
+    rectangle_polygon_agree, w=lengths, h=lengths, examples=100, default=25
+)
 
 
 def _regular_polygon(n, radius, centre=(0.0, 0.0), phase=0.0):
@@ -105,16 +111,7 @@ def test_many_sided_polygon_tends_to_the_circle():
     assert p.c == pytest.approx(0.003, rel=1e-12)
 
 
-@settings(max_examples=50)
-@given(
-    n=st.integers(3, 12),
-    radius=st.floats(1e-3, 1.0),
-    dx=st.floats(-1.0, 1.0),
-    dy=st.floats(-1.0, 1.0),
-    phase=st.floats(0.0, 2 * np.pi),
-    reverse=st.booleans(),
-)
-def test_polygon_invariances(n, radius, dx, dy, phase, reverse):
+def polygon_invariances(n, radius, dx, dy, phase, reverse):
     base = _regular_polygon(n, radius)
     moved = _regular_polygon(n, radius, centre=(dx, dy), phase=phase)
     if reverse:
@@ -125,6 +122,20 @@ def test_polygon_invariances(n, radius, dx, dy, phase, reverse):
     assert moved.c == pytest.approx(base.c, rel=1e-9)
     cx, cy = moved.centroid
     assert (cx, cy) == pytest.approx((dx, dy), abs=1e-9 * (1 + radius))
+
+
+# one body in both tiers (tests/tiers.py): its first 12 examples here, all 50 in the slow tier
+test_polygon_invariances, test_polygon_invariances_50 = property_tiers(
+    polygon_invariances,
+    n=st.integers(3, 12),
+    radius=st.floats(1e-3, 1.0),
+    dx=st.floats(-1.0, 1.0),
+    dy=st.floats(-1.0, 1.0),
+    phase=st.floats(0.0, 2 * np.pi),
+    reverse=st.booleans(),
+    examples=50,
+    default=12,
+)
 
 
 @given(w=lengths, h=lengths)

@@ -64,3 +64,32 @@ def test_the_candidates_are_the_test_modules_and_the_package_modules():
     assert "tests/conftest.py" not in files and "tests/_shards.py" not in files
     assert _shards.relative(_shards.ROOT / "tests" / "test_shards.py") == "tests/test_shards.py"
     assert _shards.relative(_shards.ROOT.parent) is None
+
+
+@given(weights=weights_st, n=st.integers(1, 4), cut=st.integers(0, 30))
+def test_a_group_of_files_goes_to_one_shard_and_the_shards_stay_balanced(weights, n, cut):
+    files = sorted(weights)
+    groups = [files[:cut:2], files[1:cut:2]]  # two disjoint groups, possibly empty
+    shard = _shards.assign(files, n, weights, groups)
+    assert sorted(shard) == files and all(0 <= k < n for k in shard.values())
+    for g in groups:
+        assert len({shard[f] for f in g}) <= 1, g
+    # list scheduling's bound, a group counting as one file of its summed weight
+    units = [sum(weights[f] for f in g) for g in groups] + [
+        weights[f] for f in files if not any(f in g for g in groups)
+    ]
+    load = [sum(weights[f] for f in files if shard[f] == k) for k in range(n)]
+    assert max(load) <= sum(units) / n + max(units) + 1e-9
+
+
+def test_a_file_in_two_groups_is_refused():
+    with pytest.raises(ValueError, match=r"groups: \['b'\] in more than one group"):
+        _shards.assign(["a", "b", "c"], 2, {}, [("a", "b"), ("b", "c")])
+
+
+def test_the_shared_groups_name_test_files_once_each():
+    files = [f for g in _shards.SHARED for f in g]
+    assert len(files) == len(set(files))
+    assert set(files) <= set(_shards.candidate_files())
+    shard = _shards.assign(_shards.candidate_files(), 2, _shards.load_weights(), _shards.SHARED)
+    assert all(len({shard[f] for f in g}) == 1 for g in _shards.SHARED)

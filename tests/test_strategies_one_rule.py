@@ -16,6 +16,7 @@ import math
 
 import numpy as np
 import pytest
+from tiers import slow_except
 
 from fracgrasp.crop import models
 from fracgrasp.crop import strategies as cs
@@ -70,7 +71,13 @@ def pure_pull(q) -> float:
     return S * math.pi * q.stem_radius**2
 
 
-@pytest.mark.parametrize("name", sorted(ROWS))
+PEDUNCLE_ROWS = ("apple", "kiwifruit", "strawberry", "tomato")
+"""The default tier's rows at a peduncle, one of each kind (the others in the slow tier): a
+pull dropped from an abscission row's and from a beam's peduncle, a twist-and-pull whose optimum
+is the twist, and none dropped (the tomato)."""
+
+
+@pytest.mark.parametrize("name", slow_except(sorted(ROWS), PEDUNCLE_ROWS))
 def test_the_scene_at_a_peduncle_scores_the_rules_choice_of_its_section(name):
     m = row_models(name)
     truss = sc.load_scene("truss_harvest", m.fruit)

@@ -23,3 +23,25 @@ def property_tiers(body: Callable, *strategies, examples: int, default: int, **n
     fast = settings(max_examples=default, deadline=None)(given(*strategies, **named)(body))
     full = settings(max_examples=examples, deadline=None)(given(*strategies, **named)(body))
     return fast, pytest.mark.slow(full)
+
+
+def slow_except(values, keep) -> list:
+    """``values`` for ``pytest.mark.parametrize``, each marked slow unless it is in ``keep``.
+
+    The default tier runs the representatives ``keep``, the slow tier the others: every value
+    runs in exactly one tier.  A value is one argument's, or a tuple of one value per argument
+    name (``"a, b"``); ``keep`` must name values of ``values``.
+
+    >>> [p if isinstance(p, int) else p.values for p in slow_except([1, 2, 3], [2])]
+    [(1,), 2, (3,)]
+    """
+    values, keep = list(values), list(keep)
+    missing = [k for k in keep if k not in values]
+    if missing or not keep:
+        raise ValueError(f"keep must be some of {values}, got {keep}")
+    return [
+        v
+        if v in keep
+        else pytest.param(*(v if isinstance(v, tuple) else (v,)), marks=pytest.mark.slow)
+        for v in values
+    ]
