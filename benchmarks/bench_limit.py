@@ -37,6 +37,10 @@ runs); the summary gives the min and median over the rounds.
   (0.087 s, 2.9 µs per wrench, when the issue was written), whose goal is at most about 0.5 µs
   per wrench; the support functions alone are its inner loop.
 
+With ``--baseline COMMIT`` each round also times the whole call with the package at that commit
+(:mod:`baseline`: a child process per round, the same map and repeats, its CPU time), and the
+summary gives the whole call's speed-up over it, round by round; the answers are compared too.
+
 Answers of the two paths are compared (largest relative difference; the same infinite and NaN
 entries), and the engine's against HiGHS on ``--lp-subset`` candidates.  Exit status 1 if they
 differ beyond 1e-9, or if the kernel's facets are not Qhull's::
@@ -49,7 +53,9 @@ from __future__ import annotations
 import argparse
 import os
 import statistics
+import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -61,6 +67,7 @@ from fracgrasp.grasping import engine, kernels
 from fracgrasp.grasping.edge_structure import SPAN_TOL
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+from baseline import env_with, package_at  # noqa: E402
 from bench_engine import TASKS, candidates  # noqa: E402
 
 GOAL = 5.0
@@ -96,6 +103,28 @@ def _on_path(compiled: bool, fn, repeat: int):
         else:
             os.environ[kernels.ENV_SWITCH] = old
     return min(t for t, _ in runs), runs[0][1]
+
+
+def whole_call_child(out: str, repeat: int) -> None:
+    """In a child process (the package on its ``PYTHONPATH``): the best CPU time of ``repeat``
+    whole engine calls on the map, after one untimed call, and their values, into ``out``."""
+    grasps, R, t = candidates(2)
+    res = engine.max_wrench_batch(grasps, (R, t), TASKS, "moment")
+    best = min(
+        _timed(lambda: engine.max_wrench_batch(grasps, (R, t), TASKS, "moment"))[0]
+        for _ in range(repeat)
+    )
+    np.savez(out, seconds=best, values=res.values, origin=str(Path(engine.__file__).parent))
+
+
+def baseline_whole_call(root: Path, repeat: int) -> tuple[float, np.ndarray, str]:
+    """``(seconds, values, where the package came from)`` of :func:`whole_call_child` at ``root``."""
+    with tempfile.TemporaryDirectory() as tmp:
+        out = str(Path(tmp) / "whole.npz")
+        cmd = [sys.executable, str(Path(__file__).resolve()), "--child", out, str(repeat)]
+        subprocess.run(cmd, env=env_with(root), check=True, cwd=tmp)
+        with np.load(out) as z:
+            return float(z["seconds"]), z["values"], str(z["origin"])
 
 
 def recorded_support_inputs(grasps, R, t):
@@ -175,7 +204,13 @@ def main(argv=None) -> None:
     ap.add_argument("--repeat", type=int, default=10, help="calls per timing (best kept)")
     ap.add_argument("--matmul", type=int, default=1500, help="matrix size of the flop-rate matmul")
     ap.add_argument("--lp-subset", type=int, default=100, help="HiGHS on the first N candidates")
+    ap.add_argument("--baseline", help="a commit: the whole call with its package, each round")
+    ap.add_argument("--child", nargs=2, help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
+    if args.child:
+        whole_call_child(args.child[0], int(args.child[1]))
+        return
+    root = package_at(args.baseline) if args.baseline else None
     print(f"load average before: {os.getloadavg()[0]:.2f} (1 min) on {os.cpu_count()} cores")
     print(f"OMP_NUM_THREADS={os.environ.get('OMP_NUM_THREADS', 'unset')}")
     grasps, R, t = candidates(2)
@@ -197,6 +232,7 @@ def main(argv=None) -> None:
     rates, answers = [], {}
     whole: dict[str, list] = {n: [] for n in names}
     calls = {}
+    before: list = []  # (seconds of the baseline's whole call, this round's numba or numpy one)
 
     def call():
         return engine.max_wrench_batch(grasps, (R, t), TASKS, "moment")
@@ -217,6 +253,10 @@ def main(argv=None) -> None:
             calls.setdefault(name, res)
             whole[name].append((sec / n_wrench, rate))
             row_whole.append(f"{sec / n_wrench * 1e6:13.4f}")
+        if root is not None:
+            sec_b, values_b, origin = baseline_whole_call(root, max(2, args.repeat // 2))
+            before.append((sec_b, whole[names[0]][-1][0] * n_wrench))
+            row_whole.append(f"  baseline {sec_b / n_wrench * 1e6:.4f}")
         print(f"{r:>5} {rate / 1e9:8.1f} " + " ".join(row + row_whole))
     print(
         f"flop rate over the rounds: min {min(rates) / 1e9:.1f}, median "
@@ -250,6 +290,16 @@ def main(argv=None) -> None:
         print(
             f"goal {GOAL_US:g} us per wrench (the whole map, method {calls[name].method}), "
             f"{name} path: median {us:.3f} us, {ok}"
+        )
+    if before:
+        gain = [b / n for b, n in before]
+        diff = float(np.max(np.abs(values_b - calls[names[0]].values)))
+        print(
+            f"whole call against {args.baseline} ({origin}), {names[0]} path: "
+            f"{min(gain):.2f}-{max(gain):.2f}x faster over the rounds (median "
+            f"{statistics.median(gain):.2f}x; baseline median "
+            f"{statistics.median(b for b, _ in before) / n_wrench * 1e6:.3f} us per wrench); "
+            f"largest absolute difference of the values {diff:.1e}"
         )
     worst = 0.0
     if len(answers) == 2:
