@@ -16,7 +16,7 @@ subpackages, since they pull in Pinocchio, meshcat, MuJoCo and papermill.
 """
 
 from .core import paper, paths
-from .core.config import QUICK, work_size
+from .core.config import QUICK, printable, work_size
 from .crop.detachment import detachment_load
 from .friction.anisotropic import (
     CONVEXITY_RATIO_LIMIT,
@@ -230,6 +230,7 @@ __all__ = [
     "paper",
     "paths",
     "QUICK",
+    "printable",
     "work_size",
     "detachment_load",
     "ENVELOPE_GRID",

@@ -69,6 +69,28 @@ def perturbed(values, seed: int | None = None):
     return x * (1.0 + PERTURB_RELATIVE * rng.standard_normal(x.shape))
 
 
+def printable(values, decimals: int = 12):
+    """``values`` rounded to ``decimals`` with every zero positive, for printing.
+
+    Another CPU's BLAS kernel may sum ``0.3 - 0.3`` as ``-0.0`` or leave ``1e-17`` where this one
+    gives ``-1e-17``; printed, such entries read ``-0.`` on one machine and ``0.`` on another.
+    Rounded past the round-off and with ``+ 0.0`` (which turns ``-0.0`` into ``0.0``), the printed
+    output is the same everywhere.  Only for showing numbers: compute with the values themselves.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> printable(np.array([-1e-17, -0.0, 0.25]))
+    array([0.  , 0.  , 0.25])
+    >>> f"{printable(-3e-13, 6):+.2%}"
+    '+0.00%'
+    """
+    import numpy as np
+
+    out = np.round(np.asarray(values, dtype=float), decimals) + 0.0
+    return float(out) if out.ndim == 0 else out
+
+
 def work_size(full: int, quick: int) -> int:
     """Pick a problem size: ``full`` normally, ``quick`` under the small-work switch.
 
