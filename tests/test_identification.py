@@ -58,7 +58,10 @@ def test_noise_free_samples_recover_M(model, directions, seed):
     np.testing.assert_allclose(fit.residuals, 0.0, atol=1e-9)
 
 
-@pytest.mark.parametrize("weighting", ["absolute", "relative"])
+# relative weighting (the rig logs' fit) in the default tier, absolute in the slow tier
+@pytest.mark.parametrize(
+    "weighting", [pytest.param("absolute", marks=pytest.mark.slow), "relative"]
+)
 def test_t_intervals_cover_at_the_stated_rate(weighting):
     rng = np.random.default_rng(20261214)
     truth = TRUTH["wood"]
@@ -93,7 +96,8 @@ def test_prediction_intervals_cover_new_measurements():
     assert lo <= inside <= hi
 
 
-@pytest.mark.parametrize("noise", ["gaussian", "uniform"])
+# gaussian noise in the default tier, uniform noise in the slow tier
+@pytest.mark.parametrize("noise", ["gaussian", pytest.param("uniform", marks=pytest.mark.slow)])
 def test_bootstrap_t_intervals_cover_at_the_stated_rate_with_three_segments_per_direction(noise):
     """The rig's design: 3 directions x 3 set-points, one point per segment (9 samples, 6 dof)."""
     rng = np.random.default_rng(20261215)

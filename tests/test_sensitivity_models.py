@@ -15,6 +15,7 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+from tiers import slow_except
 
 from fracgrasp.crop import models
 from fracgrasp.crop import table as crops
@@ -220,7 +221,8 @@ def test_a_radius_swept_alone_keeps_the_apples_measured_pull_and_twist():
     assert np.allclose(bend / p.abscission_joint().bending_moment(), values / radius.nominal)
 
 
-@pytest.mark.parametrize("name", JOINT_ROWS)
+# the apple's plan in the default tier, the other joint rows' in the slow tier
+@pytest.mark.parametrize("name", slow_except(JOINT_ROWS, ["apple"]))
 def test_the_plan_model_of_an_abscission_row_at_the_nominal_inputs_is_the_plan(name):
     p = row(name)
     m = models.crop_models(p)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -135,7 +136,10 @@ SMALL_MAP_TASKS = {
 }  # fmt: skip
 
 
+@functools.cache
 def _small_map(method, torsion=GAMMA):
+    """A small steel map; kept for the module (the one-LP-per-candidate maps serve both methods'
+    test below, and no test changes a map)."""
     import fracgrasp as fg
 
     beam = fg.Beam("circle", 0.003, 0.005)

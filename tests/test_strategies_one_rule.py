@@ -54,8 +54,15 @@ def plan_set(m: models.CropModels, strategies: str) -> dict:
     return {s.strategy: s.task for s in strategy_candidates(m, strategies) if s.scored}
 
 
-@pytest.mark.parametrize("name", sorted(ROWS))
-@pytest.mark.parametrize("strategies", ["all", "paper"])
+# every row's whole set in the default tier, and the paper set of an abscission row and a
+# beam's; the other rows' paper sets in the slow tier
+@pytest.mark.parametrize(
+    "strategies, name",
+    slow_except(
+        [(s, n) for s in ("all", "paper") for n in sorted(ROWS)],
+        [("all", n) for n in sorted(ROWS)] + [("paper", "apple"), ("paper", "tomato")],
+    ),
+)
 def test_the_scenes_own_choice_at_a_pedicel_is_the_plans(name, strategies):
     m = row_models(name)
     plain = sc.scene_from_dict({"name": "isolated"}, m.fruit)
