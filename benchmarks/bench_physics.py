@@ -6,6 +6,11 @@ reruns with the contacts moved by 1e-9 m); a case counts as agreement only when 
 Run it under ``FRACGRASP_PERTURB=<seed>`` and ``OPENBLAS_CORETYPE=Prescott`` to see another
 CPU's round-off: the counts and the median/largest difference must stay within their tolerances.
 
+A. **The second pass** (issue 21, :func:`compare_before`): the slip ramp with its ensemble and the
+   failure motion as they were at :data:`BEFORE` (both modules read from git, the old failure
+   motion on the old ramp module) and as they are, one process each, and the worker pool's start
+   (spawned workers against the fork server's): CPU seconds, ratios, and every field of the
+   answers compared (statuses, reasons, numbers, forces, log rows).
 0. **The SOCP** (issue 21): the study with its exact-cone solves through cvxpy and through
    Clarabel directly, in the same run: CPU seconds, the ratio, and the two tables compared.
 1. **Old against new** (issue 21): the slip ramp (:func:`fracgrasp.physics.simulation.simulate_max_wrench`)
@@ -19,13 +24,16 @@ CPU's round-off: the counts and the median/largest difference must stay within t
 
 The machine is shared: report the load average printed beside the times.
 
-Run: ``OMP_NUM_THREADS=1 .venv/bin/python benchmarks/bench_physics.py [n] [processes] [compare]``
-(from a git checkout: the baseline is read with ``git show``).
+Run: ``OMP_NUM_THREADS=1 .venv/bin/python benchmarks/bench_physics.py [n] [processes] [compare]
+[before]`` (from a git checkout: the baselines are read with ``git show``); ``before`` study cases
+for :func:`compare_before` (default 40; 0 skips it), e.g. ``... bench_physics.py 0 2 0 60`` for it
+alone.
 """
 
 from __future__ import annotations
 
 import importlib.util
+import math
 import os
 import subprocess
 import sys
@@ -46,21 +54,26 @@ BASELINE = "c4226a1"
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def _baseline(module: str):
-    """``fracgrasp.physics.<module>`` as it was at :data:`BASELINE`, as a sibling module (its
-    relative imports read today's package)."""
+BEFORE = "1b124d6"
+"""The last commit before issue 21's second pass on the physics (the ramp's Python around MuJoCo's
+steps, MjData copies kept per held probe, the failure motion read chunk by chunk, spawned workers)."""
+
+
+def _baseline(module: str, commit: str = BASELINE):
+    """``fracgrasp.physics.<module>`` as it was at ``commit``, as a sibling module (its relative
+    imports read today's package)."""
     path = f"fracgrasp/physics/{module}.py"
     source = subprocess.run(
-        ["git", "-C", str(ROOT), "show", f"{BASELINE}:{path}"],
+        ["git", "-C", str(ROOT), "show", f"{commit}:{path}"],
         check=True, capture_output=True, text=True,
     ).stdout  # fmt: skip
-    name = f"fracgrasp.physics._baseline_{module}"
+    name = f"fracgrasp.physics._baseline_{commit}_{module}"
     spec = importlib.util.spec_from_loader(name, loader=None)
     assert spec is not None
     mod = importlib.util.module_from_spec(spec)
     mod.__package__ = "fracgrasp.physics"
     sys.modules[name] = mod
-    exec(compile(source, f"{BASELINE}:{path}", "exec"), mod.__dict__)
+    exec(compile(source, f"{commit}:{path}", "exec"), mod.__dict__)
     return mod
 
 
@@ -101,6 +114,137 @@ def compare_ramp(n: int) -> None:
         f"{rel.max():.2e}, median {np.median(rel):.2e}; median |sim / SOCP - 1| {med_old:.2e} "
         f"then, {med_new:.2e} now"
     )
+
+
+def _same_array(a, b) -> tuple[bool, float]:
+    """Whether two optional arrays agree in shape and NaNs, and their largest relative difference."""
+    if a is None or b is None:
+        return a is None and b is None, 0.0
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    if a.shape != b.shape or not np.array_equal(np.isnan(a), np.isnan(b)):
+        return False, math.inf
+    fin = np.isfinite(a)
+    rel = np.abs(a[fin] - b[fin]) / np.maximum(np.abs(a[fin]), 1e-300)
+    return True, float(rel.max(initial=0.0))
+
+
+def _same_wrench(x, y) -> tuple[bool, float]:
+    """Two SimulatedWrench answers: every text field equal, every number within what is returned."""
+    same = (x.status, x.reason, x.squeeze, x.components) == (
+        y.status,
+        y.reason,
+        y.squeeze,
+        y.components,
+    )
+    same &= [s for s, _ in x.ensemble] == [s for s, _ in y.ensemble]
+    worst = 0.0
+    nums = ("value", "candidate", "spread", "slip_time", "reference")
+    arrays = ("forces_local", "torsion", "cone_usage", "commanded_normal_forces")
+    pairs = [(getattr(x, f), getattr(y, f)) for f in (*nums, *arrays)]
+    pairs += [([c for _, c in x.ensemble], [c for _, c in y.ensemble]), (x.bracket, y.bracket)]
+    for a, b in pairs:
+        ok, rel = _same_array(a, b)
+        same &= ok
+        worst = max(worst, rel)
+    return bool(same), worst
+
+
+def _children_cpu() -> float:
+    import psutil
+
+    total = 0.0
+    for child in psutil.Process().children(recursive=True):
+        try:
+            t = child.cpu_times()
+        except psutil.Error:
+            continue
+        total += t.user + t.system
+    return total
+
+
+def compare_pool_start() -> None:
+    """CPU of two workers' start and first study case: spawned (each imports fracgrasp, MuJoCo,
+    scipy) against forked from the fork server (:func:`fracgrasp.physics.simulation.worker_pool`,
+    which imported them once)."""
+    import multiprocessing
+
+    out = {}
+    for kind in ("spawn", "forkserver"):
+        context = multiprocessing.get_context(kind)
+        if kind == "forkserver":
+            context.set_forkserver_preload(list(physics.WORKER_PRELOAD))
+        before = _children_cpu()
+        pool = context.Pool(2)
+        rows = pool.map(agreement._study_row, [(0, 0, 0), (0, 1, 0)], chunksize=1)
+        out[kind] = (_children_cpu() - before, rows)
+        pool.terminate()
+        pool.join()
+    same = all(
+        a["status"] == b["status"] and (a["simulated"] == b["simulated"] or a["status"] != "ok")
+        for a, b in zip(out["spawn"][1], out["forkserver"][1], strict=True)
+    )
+    print(
+        f"two workers' start and a first case each: spawned {out['spawn'][0]:.2f} s CPU, from the "
+        f"fork server {out['forkserver'][0]:.2f} s (the server included): "
+        f"{out['spawn'][0] / out['forkserver'][0]:.2f} x; the two cases {'identical' if same else 'DIFFERENT'}"
+    )
+
+
+def compare_before(n: int) -> None:
+    """Issue 21's second pass: :data:`BEFORE`'s ramp and failure motion against today's, one
+    process, CPU seconds and every field of the answers (the old failure motion runs on the old
+    ramp module, whose contact-force reader it uses for its log)."""
+    old_sim = _baseline("simulation", BEFORE)
+    old_fm = _baseline("failure_motion", BEFORE)
+    old_fm.physics = old_sim
+    cases = [agreement.study_case(0, i) for i in range(n)]
+    for g, shape, d, _ in cases[:1]:  # imports and first-call caches out of the timing
+        old_sim.simulate_max_wrench(g, d, shape)
+        physics.simulate_max_wrench(g, d, shape)
+
+    def ramp(module):
+        return lambda ic: module.simulate_max_wrench(
+            ic[1][0], ic[1][2], ic[1][1],
+            run=module.SimulationRun(ensemble=agreement.STUDY_ENSEMBLE, ensemble_seed=ic[0]),
+        )  # fmt: skip
+
+    t_old, a = _timed(ramp(old_sim), list(enumerate(cases)))
+    t_new, b = _timed(ramp(physics), list(enumerate(cases)))
+    checks = [_same_wrench(x, y) for x, y in zip(a, b, strict=True)]
+    print(
+        f"slip ramp with its ensemble, {n} study cases, 1 process: {BEFORE} {t_old:.2f} s CPU, now "
+        f"{t_new:.2f} s: {t_old / t_new:.2f} x; every field the same in {sum(c[0] for c in checks)} "
+        f"of {n}, largest relative difference of a number {max(c[1] for c in checks):.1e}"
+    )
+    fm_cases = [fm.paper_case(name, q) for name in ("steel", "wood", "tomato") for q in (0.3, 0.95, 1.05, 3.0)]  # fmt: skip
+    for name in ("steel", "wood", "tomato"):
+        fm_cases += fm.map_cases(name, 5, 0)
+    t_old, a = _timed(old_fm.run_case, fm_cases)
+    t_new, b = _timed(fm.run_case, fm_cases)
+    same, worst = 0, 0.0
+    for x, y in zip(a, b, strict=True):
+        rx, ry = x["result"], y["result"]
+        ok = (x["simulated"], x["reason"], x["Q_equal_squeeze"]) == (
+            y["simulated"],
+            y["reason"],
+            y["Q_equal_squeeze"],
+        )
+        ok &= rx.angle == ry.angle and len(rx.rows) == len(ry.rows)
+        for u, v in [(rx.moment, ry.moment)] + [
+            ([p[k] for k in p if k != "phase" and k != "grasp_status"], [q[k] for k in q if k != "phase" and k != "grasp_status"])
+            for p, q in zip(rx.rows, ry.rows, strict=False)
+        ]:  # fmt: skip
+            eq, rel = _same_array(u, v)
+            ok &= eq
+            worst = max(worst, rel)
+        same += bool(ok)
+    print(
+        f"failure motion, {len(fm_cases)} cases (the paper's and Fig. 9 sites), 1 process: {BEFORE} "
+        f"{t_old:.2f} s CPU, now {t_new:.2f} s: {t_old / t_new:.2f} x; outcome, reason, final "
+        f"rotation, joint reaction and log the same in {same} of {len(fm_cases)}, largest relative "
+        f"difference {worst:.1e}"
+    )
+    compare_pool_start()
 
 
 def compare_failure_motion() -> None:
@@ -157,8 +301,11 @@ def compare_socp(n: int) -> None:
     )
 
 
-def main(n: int = 200, processes: int = 2, compare: int = 40) -> None:
+def main(n: int = 200, processes: int = 2, compare: int = 40, before: int = 40) -> None:
     print(f"load average (1, 5, 15 min) before the runs: {os.getloadavg()}")
+    if before > 0:
+        compare_before(before)
+        print(f"load average after the second pass's comparisons: {os.getloadavg()}")
     if compare > 0:
         compare_socp(compare)
         compare_ramp(compare)
@@ -197,5 +344,4 @@ def main(n: int = 200, processes: int = 2, compare: int = 40) -> None:
 
 
 if __name__ == "__main__":
-    args = [int(a) for a in sys.argv[1:]]
-    main(*args)
+    main(*[int(a) for a in sys.argv[1:]])

@@ -65,7 +65,7 @@ def test_kept_ends_are_per_load_and_independent_of_the_run():
         moved, whole = physics._probe(run, state, s)
         assert whole and moved <= physics.SLIP_DISPLACEMENT  # both held: both kept
     assert run.rest_from is state and set(run.rest) == {low, high}
-    f_low, f_high = physics.tip_forces(gm, run.rest[low]), physics.tip_forces(gm, run.rest[high])
+    f_low, f_high = run.rest[low][0], run.rest[high][0]  # (tip_forces, cone_usage) kept per load
     # the twist grows with the load: a kept end belongs to its own load ...
     assert abs(f_high[0][:, :2]).sum() > 1.5 * abs(f_low[0][:, :2]).sum()
     # ... and equals stepping that probe again, whatever the run did in between
@@ -73,7 +73,7 @@ def test_kept_ends_are_per_load_and_independent_of_the_run():
     run.apply(low)
     run.moved(physics.PROBE_STEPS)
     np.testing.assert_array_equal(physics.tip_forces(gm, run.d)[0], f_low[0])
-    assert run.rest[low] is not run.d
+    np.testing.assert_array_equal(physics.cone_usage(gm, run.d), run.rest[low][1])
     # a probe from another state starts a new set
     other = run.save()
     physics._probe(run, other, low)

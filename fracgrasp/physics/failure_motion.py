@@ -116,6 +116,12 @@ which the grasp has slipped (an elastic contact lags by ~1e-6 of it)."""
 LOG_EVERY: int = 20
 """Time steps between logged samples of the trace."""
 
+OUTCOME_CHUNKS: int = 10
+"""Chunks of :data:`LOG_EVERY` steps whose outcome (:func:`_first_outcome`) is read at once: once
+per chunk, that reading cost as much as the chunk's steps (issue 21).  A run then steps up to
+``OUTCOME_CHUNKS - 1`` chunks past its end before going back to it; the outcome, the rows and
+the final state are those of reading every chunk."""
+
 OUTCOMES = ("broke", "slipped", "motion_limit")
 
 
@@ -251,28 +257,38 @@ def simulate_failure_motion(
     m, d = gm.model, mujoco.MjData(gm.model)
     if load_moment is not None:
         d.xfrc_applied[1, 3:] = np.asarray(load_moment, dtype=float)  # body 1: the part, COM at O
-    n_c = grasp.n_contacts
+    n_c, squeeze, tips = grasp.n_contacts, grasp.max_normal_force, d.ctrl[: grasp.n_contacts]
     for k in range(1, SQUEEZE_STEPS + 1):
-        d.ctrl[:n_c] = min(2.0 * k / SQUEEZE_STEPS, 1.0) * grasp.max_normal_force
+        tips[:] = min(2.0 * k / SQUEEZE_STEPS, 1.0) * squeeze
         mujoco.mj_step(m, d)
     rate = theta_f / turn_steps
     index = moment_index(material, section)  # the criterion, its stresses per unit moment once
     turn = _Turn(m, d, n_c, (rate, max_angle))
     rows: list = []
     while True:
-        # LOG_EVERY steps (to the next log step) with only the pose and the joint reaction
-        # recorded; the outcome of each is then found at once, and a chunk where one is reached
-        # is stepped again to it (the same steps, from a saved state), where the outcome is
+        # OUTCOME_CHUNKS chunks of LOG_EVERY steps (to the next log step), each with only the
+        # pose and the joint reaction recorded and its log row; the outcome of every step is then
+        # found at once, and the chunk where one is reached is stepped again to it (the same
+        # steps, from its saved state, its row and what follows dropped), where the outcome is
         # decided as it always was, one step at a time
-        state, start = turn.save(), turn.position()
-        hands, moments, quats = turn.chunk(LOG_EVERY - turn.k % LOG_EVERY)
-        first = _first_outcome(
-            index, (hands, moments, quats), axis, theta_f, (max_angle, turn.hold)
-        )
-        if first is None:
-            turn.hold += int(np.sum(hands >= max_angle))
+        hold, marks, steps = turn.hold, [], []
+        for _ in range(OUTCOME_CHUNKS):
+            marks.append((turn.save(), turn.position(), len(rows)))
+            steps.append(turn.chunk(LOG_EVERY - turn.k % LOG_EVERY))
+            turn.hold += int(np.sum(steps[-1][0] >= max_angle))
             rows.append(_log_row(gm, d, d.xmat[1].reshape(3, 3), turn.phi))
+        first = _first_outcome(
+            index, [np.concatenate(x) for x in zip(*steps, strict=True)], axis, theta_f,
+            (max_angle, hold),
+        )  # fmt: skip
+        if first is None:
             continue
+        c = 0
+        while first >= len(steps[c][0]):  # the chunk of that step, and the step within it
+            first -= len(steps[c][0])
+            c += 1
+        state, start, n_rows = marks[c]
+        del rows[n_rows:]
         turn.restore(state, start)
         for _ in range(first + 1):
             turn.chunk(1)
@@ -306,11 +322,12 @@ class _Turn:
         self.rate, self.max_angle = schedule
         self.phi, self.k, self.hold, self.hand = 0.0, 0, 0, 0.0
         self.spec = mujoco.mjtState.mjSTATE_INTEGRATION
+        self.n_state = mujoco.mj_stateSize(m, self.spec)
         # views into MjData's buffers (they never move)
         self.qpos, self.spring, self.quat = d.qpos, d.qfrc_spring[:3], d.xquat[1]
 
     def save(self) -> np.ndarray:
-        state = np.empty(mujoco.mj_stateSize(self.m, self.spec))
+        state = np.empty(self.n_state)
         mujoco.mj_getState(self.m, self.d, state, self.spec)
         return state
 
@@ -326,14 +343,17 @@ class _Turn:
         reacts: minus the spring moments) and the part's orientation (quaternion)."""
         hands, moments, quats = np.empty(n), np.empty((n, 3)), np.empty((n, 4))
         m, d, ctrl, qpos, step = self.m, self.d, self.d.ctrl, self.qpos, mujoco.mj_step
+        spring, quat, n_c, rate, limit = self.spring, self.quat, self.n_c, self.rate, self.max_angle
+        phi, hand = self.phi, self.hand
         for i in range(n):
-            if self.hand < self.max_angle:
-                self.phi += self.rate
-            ctrl[self.n_c] = self.phi
+            if hand < limit:
+                phi += rate
+            ctrl[n_c] = phi
             step(m, d)
-            self.hand = hands[i] = qpos[3]  # after the part's three hinges
-            moments[i] = self.spring
-            quats[i] = self.quat
+            hand = hands[i] = qpos[3]  # after the part's three hinges
+            moments[i] = spring
+            quats[i] = quat
+        self.phi, self.hand = phi, float(hand)
         self.k += n
         return hands, -moments, quats
 

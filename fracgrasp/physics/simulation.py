@@ -69,7 +69,11 @@ admits lies, and in :data:`FINE_INCREMENT` steps inside it; the slip load is bis
 past the larger bar (:data:`CHECK_STEPS`), and the second bar's bisection starts from what the
 first one's probes saw; the ensemble's members run a copy of the compiled model with the
 fingertips moved, not a model compiled again.  Before, a run was ~2,500 steps, with Python's bookkeeping per step costing half
-as much again (``benchmarks/bench_physics.py`` has both and their ratio).
+as much again (``benchmarks/bench_physics.py`` has both and their ratio).  A second pass cut the
+Python around the steps without changing a bit of any answer: the held probes' contact forces are
+read at their end instead of kept as MjData copies (a copy is ~0.5 ms, 60 steps' worth), the
+displacement takes one square root per probe chunk, and the workers are forked from a fork server
+that imported the package once (``compare_before`` in the benchmark).
 
 How slip is read, and why it cannot flip on round-off (issue 17)
 -----------------------------------------------------------------
@@ -171,6 +175,7 @@ __all__ = [
     "simulate_max_wrench",
     "tip_forces",
     "worker_pool",
+    "WORKER_PRELOAD",
 ]
 
 REFERENCE_SIDES: int = 64
@@ -459,9 +464,10 @@ class _Run:
         # views into MjData's buffers (they never move): the object's pose, read after each step
         self.xpos, self.xmat = self.d.xpos[self.body], self.d.xmat[self.body]
         self.points: dict = {}  # loaded tips -> their material points and soft-finger normals
-        # copies of the MjData at the end of the probes that held, by load, from ``rest_from``
-        # (:func:`_probe`): the ramp reads the held onset's contact forces there, instead of
-        # running that probe again
+        # ``(tip_forces, cone_usage)`` read at the end of the probes that held, by load, from
+        # ``rest_from`` (:func:`_probe`): the ramp takes the held onset's contact forces from
+        # there, instead of running that probe again (read at once: a copy of the MjData to read
+        # later cost ~0.5 ms, the reading ~20 us)
         self.rest: dict = {}
         self.rest_from: np.ndarray | None = None
 
@@ -475,16 +481,20 @@ class _Run:
         force would knock a lightly squeezed object loose); they then stay there."""
         n = max(int(n), 1)
         self.apply(s)
-        ctrl, xfrc = self.d.ctrl.copy(), self.d.xfrc_applied[self.body].copy()
-        for k in range(1, n + 1):
-            frac = k / n
-            self.d.ctrl[:] = frac * ctrl
-            self.d.xfrc_applied[self.body] = frac * xfrc
-            mujoco.mj_step(self.m, self.d)
+        fracs = np.arange(1, n + 1) / n  # k / n, as floats
+        ctrls = np.outer(fracs, self.d.ctrl)  # row k - 1: frac_k times the end values
+        xfrcs = np.outer(fracs, self.d.xfrc_applied[self.body])
+        m, d, step = self.m, self.d, mujoco.mj_step
+        ctrl, xfrc = d.ctrl, d.xfrc_applied[self.body]  # views into MjData's buffers
+        for k in range(n):
+            ctrl[:] = ctrls[k]
+            xfrc[:] = xfrcs[k]
+            step(m, d)
 
-    def _loaded_points(self) -> tuple[np.ndarray, np.ndarray]:
+    def _loaded_points(self) -> tuple[np.ndarray, np.ndarray | None]:
         """The grasp positions of the tips commanded a normal force, and their normals where the
-        finger is soft (zeros for a point contact), computed once per set of loaded tips."""
+        finger is soft (zeros for a point contact; None without a soft finger), computed once per
+        set of loaded tips."""
         n_c = self.gm.grasp.n_contacts
         loaded = self.d.ctrl[:n_c] > 1e-9 * max(float(self.d.ctrl.max()), 0.0)
         key = loaded.tobytes()
@@ -492,7 +502,7 @@ class _Run:
             contacts = [c for c, on in zip(self.gm.grasp.contacts, loaded, strict=True) if on]
             pts = np.array([c.position for c in contacts]).reshape(-1, 3)
             soft = np.array([c.normal * (c.torsion > 0) for c in contacts]).reshape(-1, 3)
-            self.points[key] = (pts, soft)
+            self.points[key] = (pts, soft if soft.any() else None)
         return self.points[key]
 
     def moved(self, n: int, stop: float = math.inf) -> float:
@@ -507,6 +517,7 @@ class _Run:
         x0 = self.xpos.copy()
         r0 = self.xmat.reshape(3, 3).copy()
         pts, soft = self._loaded_points()
+        arm = pts - x0  # the tips' points from the object's origin at the start
         # The steps only record the pose; the displacements are computed for many steps at once
         # after them (per step, the numpy calls cost twice MuJoCo's step).
         xs, rs = np.empty((n, 3)), np.empty((n, 9))
@@ -521,25 +532,38 @@ class _Run:
                 rs[k] = xmat
             if len(pts):
                 worst = max(
-                    worst, self._displacement(x0, r0, xs[done:end], rs[done:end], pts, soft)
+                    worst, self._displacement((arm, r0), xs[done:end], rs[done:end], pts, soft)
                 )
             done = end
             if worst > stop:
                 break
         return worst
 
-    def _displacement(self, x0, r0, xs, rs, pts, soft) -> float:
-        """The largest displacement (fraction of ``L``) over the recorded poses ``xs``, ``rs``."""
+    def _displacement(self, start, xs, rs, pts, soft) -> float:
+        """The largest displacement (fraction of ``L``) over the recorded poses ``xs``, ``rs``;
+        ``start`` is ``(pts - x0, r0)``, the tips' points from the start pose and its rotation.
+
+        The operations of ``norm(arm @ R^T + x - pts, axis=2) / L`` one by one, in that order,
+        and without a soft finger the square root and the division taken once, of the largest
+        square (both are correctly rounded and increasing, so they keep the maximum): the same
+        bits as the whole array's, in a third of the time (issue 21)."""
+        arm, r0 = start
         r = rs.reshape(-1, 3, 3) @ r0.T  # the turn since the start, per step
-        moved = np.linalg.norm((pts - x0) @ r.transpose(0, 2, 1) + xs[:, None, :] - pts, axis=2)
+        v = arm @ r.transpose(0, 2, 1)
+        v += xs[:, None, :]
+        v -= pts
+        v *= v
+        squares = np.add.reduce(v, axis=2)
+        if soft is None:
+            return math.sqrt(float(squares.max())) / self.gm.size
+        moved = np.sqrt(squares)
         moved /= self.gm.size
-        if soft.any():
-            turn = np.empty((len(r), 3))
-            quat = np.empty(4)
-            for k in range(len(r)):
-                mujoco.mju_mat2Quat(quat, r[k].reshape(-1))
-                mujoco.mju_quat2Vel(turn[k], quat, 1.0)
-            moved += np.abs(turn @ soft.T)
+        turn = np.empty((len(r), 3))
+        quat = np.empty(4)
+        for k in range(len(r)):
+            mujoco.mju_mat2Quat(quat, r[k].reshape(-1))
+            mujoco.mju_quat2Vel(turn[k], quat, 1.0)
+        moved += np.abs(turn @ soft.T)
         return float(moved.max())
 
     def save(self) -> np.ndarray:
@@ -562,13 +586,16 @@ class _Run:
 def _tip_contacts(gm: GraspModel, data):
     """``(k, i, sign)`` for each MuJoCo contact ``k`` between fingertip ``i`` and the object; the
     force on the object is ``sign frame^T f`` (MuJoCo's normal points from geom1 to geom2)."""
+    n = data.ncon
+    if n == 0:
+        return
     tips = {g: i for i, g in enumerate(gm.tip_geoms)}
-    for k in range(data.ncon):
-        con = data.contact[k]
-        i = tips.get(int(con.geom1))
+    geom1, geom2 = data.contact.geom1, data.contact.geom2  # arrays over the contacts
+    for k in range(n):
+        i = tips.get(int(geom1[k]))
         sign = 1.0
         if i is None:
-            i, sign = tips.get(int(con.geom2)), -1.0
+            i, sign = tips.get(int(geom2[k])), -1.0
         if i is not None:
             yield k, i, sign
 
@@ -577,17 +604,21 @@ def tip_forces(gm: GraspModel, data, rotation=None) -> tuple[np.ndarray, np.ndar
     """MuJoCo's contact forces on the object per grasp contact, in the contact's ``[t, b, n]``
     frame (turned by the object's ``rotation`` when given), N, and the torsional moments about
     the normals, N·m.  The one reader of MuJoCo's contact forces (ramp and failure motion)."""
-    grasp, rot = gm.grasp, np.eye(3) if rotation is None else np.asarray(rotation)
+    grasp, rot = gm.grasp, None if rotation is None else np.asarray(rotation)
     world = np.zeros((grasp.n_contacts, 3))
     torsion = np.zeros(grasp.n_contacts)
     buf = np.zeros(6)
+    frames = data.contact.frame  # (ncon, 9): rows normal, tangent 1, tangent 2
     for k, i, sign in _tip_contacts(gm, data):
-        con = data.contact[k]
         mujoco.mj_contactForce(gm.model, data, k, buf)
-        frame = con.frame.reshape(3, 3)  # rows: normal, tangent 1, tangent 2
+        frame = frames[k].reshape(3, 3)
         world[i] += sign * frame.T @ buf[:3]
-        torsion[i] += sign * buf[3] * float(frame[0] @ (rot @ grasp.contacts[i].normal))
-    local = np.array([(rot @ c.frame).T @ f for c, f in zip(grasp.contacts, world, strict=True)])
+        normal = grasp.contacts[i].normal
+        torsion[i] += sign * buf[3] * float(frame[0] @ (normal if rot is None else rot @ normal))
+    local = np.array([
+        (c.frame if rot is None else rot @ c.frame).T @ f
+        for c, f in zip(grasp.contacts, world, strict=True)
+    ])  # fmt: skip
     return local, torsion
 
 
@@ -602,14 +633,14 @@ def cone_usage(gm: GraspModel, data) -> np.ndarray:
     """
     usage = np.zeros(gm.grasp.n_contacts)
     buf = np.zeros(6)
+    frictions, dims = data.contact.friction, data.contact.dim  # arrays over the contacts
     for k, i, _ in _tip_contacts(gm, data):
-        con = data.contact[k]
         mujoco.mj_contactForce(gm.model, data, k, buf)
         if buf[0] <= 0:
             continue
-        mu = con.friction
+        mu = frictions[k]
         t = (buf[1] / mu[0]) ** 2 + (buf[2] / mu[1]) ** 2
-        if con.dim >= 4:
+        if dims[k] >= 4:
             t += (buf[3] / mu[2]) ** 2
         usage[i] = max(usage[i], math.sqrt(t) / buf[0])
     return usage
@@ -622,10 +653,10 @@ def _probe(run: _Run, state, load: float, stop: float = math.inf) -> tuple[float
     run.restore(state)
     run.apply(load)
     moved = run.moved(PROBE_STEPS, stop)
-    if moved <= SLIP_DISPLACEMENT:  # held (so whole): keep its end for the ramp's forces
+    if moved <= SLIP_DISPLACEMENT:  # held (so whole): keep its end's forces for the ramp
         if run.rest_from is not state:
             run.rest, run.rest_from = {}, state
-        run.rest[float(load)] = copy.copy(run.d)
+        run.rest[float(load)] = (tip_forces(run.gm, run.d), cone_usage(run.gm, run.d))
     return moved, not moved > stop
 
 
@@ -776,15 +807,15 @@ def _ramp(run: _Run, loads, bracket):
             if seen[s][0] > coarse:
                 top = s
                 break
-        # the forces at the end of the probe at lo from state j: that probe held, so its end is
-        # kept (the same steps from the same state; deterministic)
+        # the forces at the end of the probe at lo from state j: that probe held, so they were
+        # read at its end (the same steps from the same state; deterministic)
         held = run.rest.get(lo) if run.rest_from is states[j] else None
         if held is None:
             run.restore(states[j])
             run.apply(lo)
             run.moved(PROBE_STEPS)
-            held = run.d
-        forces, usage = tip_forces(run.gm, held), cone_usage(run.gm, held)
+            held = (tip_forces(run.gm, run.d), cone_usage(run.gm, run.d))
+        forces, usage = held
         t_slip = float(states[j][0]) + TIMESTEP * HOLD_STEPS * (hi - loads[j]) / (
             loads[k] - loads[j]
         )
@@ -1003,16 +1034,26 @@ def _simulate_one(plan: _Plan, gm: GraspModel, settle_steps: int) -> SimulatedWr
 _POOLS: dict = {}
 
 
+WORKER_PRELOAD: tuple = ("fracgrasp.physics.agreement", "fracgrasp.physics.failure_motion")
+"""Modules the workers' fork server imports once, before it forks the workers (:func:`worker_pool`)."""
+
+
 def worker_pool(processes: int):
-    """A pool of ``processes`` worker processes (spawn), made on first use and kept until this
-    process exits, shared by the physics studies (:func:`fracgrasp.physics.agreement.agreement_study`,
-    :func:`fracgrasp.physics.failure_motion.run_cases`): a worker imports fracgrasp, cvxpy and MuJoCo
-    once (~3 s of CPU), not once per study (notebook 09 runs two with the same workers)."""
+    """A pool of ``processes`` worker processes, made on first use and kept until this process
+    exits, shared by the physics studies (:func:`fracgrasp.physics.agreement.agreement_study`,
+    :func:`fracgrasp.physics.failure_motion.run_cases`; notebook 09 runs two with the same workers).
+
+    The workers are forked from multiprocessing's fork server, a fresh single-threaded process
+    that has imported :data:`WORKER_PRELOAD` (fracgrasp, MuJoCo, scipy: ~1.5 s of CPU) once:
+    spawned workers each imported them again (issue 21), and a fork of the caller itself (a
+    Jupyter kernel, with its threads and sockets) would not be safe."""
     n = int(processes)
     if n < 1:
         raise ValueError(f"processes must be a count >= 1, got {processes!r}")
     if n not in _POOLS:
-        _POOLS[n] = multiprocessing.get_context("spawn").Pool(n, _ignore_interrupts)
+        context = multiprocessing.get_context("forkserver")
+        context.set_forkserver_preload(list(WORKER_PRELOAD))
+        _POOLS[n] = context.Pool(n, _ignore_interrupts)
         atexit.register(_POOLS[n].terminate)
     return _POOLS[n]
 
