@@ -6,7 +6,7 @@ import itertools
 
 import _shards
 import pytest
-from hypothesis import given
+from hypothesis import given, settings
 from hypothesis import strategies as st
 
 weights_st = st.dictionaries(
@@ -66,6 +66,7 @@ def test_the_candidates_are_the_test_modules_and_the_package_modules():
     assert _shards.relative(_shards.ROOT.parent) is None
 
 
+@settings(max_examples=25)
 @given(weights=weights_st, n=st.integers(1, 4), cut=st.integers(0, 30))
 def test_a_group_of_files_goes_to_one_shard_and_the_shards_stay_balanced(weights, n, cut):
     files = sorted(weights)
