@@ -478,8 +478,7 @@ def test_von_mises_ellipse_bending_always_wins(steel, steel_section):
     assert np.all(np.diff(np.hypot(mb, mt)) > 0)
 
 
-@given(w=st.floats(1e-3, 0.05), h=st.floats(1e-3, 0.05))
-def test_real_section_envelope_lies_inside_the_virtual_one(wood, w, h):
+def real_section_envelope_lies_inside_the_virtual_one(wood, w, h):
     from fracgrasp.mechanics.sections import RectangularSection
 
     r = RectangularSection(w, h)
@@ -487,6 +486,19 @@ def test_real_section_envelope_lies_inside_the_virtual_one(wood, w, h):
     vb, vt = failure_boundary(wood, r, psi)
     rb, rt = failure_boundary(wood, r, psi, real=True)
     assert np.all(np.hypot(rb, rt) <= np.hypot(vb, vt) * (1 + 1e-12))
+
+
+# one body in both tiers (tests/tiers.py): its first 25 examples here, all 100 in the slow tier
+(
+    test_real_section_envelope_lies_inside_the_virtual_one,
+    test_real_section_envelope_lies_inside_the_virtual_one_100,
+) = property_tiers(
+    real_section_envelope_lies_inside_the_virtual_one,
+    w=st.floats(1e-3, 0.05),
+    h=st.floats(1e-3, 0.05),
+    examples=100,
+    default=25,
+)
 
 
 def test_real_envelope_of_a_circle_is_the_virtual_one(steel, steel_section):
