@@ -31,7 +31,8 @@ SHARED = (
 )
 """Files that share a session's one-off work, each group to one shard so that it is done once:
 the shipped rig logs (``shipped_rig_logs_read``, tests/conftest.py, ~0.6 s), the Panda model
-(``panda_robot``, ~0.6 s), and cvxpy (the files that solve through it; its import is ~0.7 s)."""
+(``panda_robot``, ~0.6 s), and cvxpy (the files that check cones through it; its import is
+~0.7 s, which a rig-log fit with a PD constraint pays in other files too)."""
 
 
 def parse_shard(text: str) -> tuple[int, int]:
