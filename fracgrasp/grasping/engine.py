@@ -804,7 +804,11 @@ class _Job:
 
 
 def _solve(job: _Job, grasps):
-    """Values ``(G, N, n_t)`` and HiGHS fallbacks of the pyramid model by one chosen method."""
+    """Values ``(G, N, n_t)`` and HiGHS fallbacks of the pyramid model by one chosen method, for
+    the batch's ``G`` grasps or, in their order, others in their place (ellipse_bounds' outer and
+    refined pyramids): the placements and their sets (``job.sets``) are the batch's."""
+    if len(grasps) != job.R.shape[0]:
+        raise ValueError(f"_solve takes the batch's {job.R.shape[0]} grasps, got {len(grasps)}")
     # other grasps than the batch's own (ellipse_bounds' refined pyramids): built together
     missing = [g for g in grasps if id(g) not in job.programs]
     made = dict(zip(map(id, missing), force_programs(missing), strict=True))
