@@ -1,28 +1,33 @@
-"""Benchmark: the crop batch (``python -m fracgrasp batch data/crops.csv``), a fresh kernel per
-report against a warm kernel per worker, in the same run, with the same reports.
+"""Benchmark: the crop batch (``python -m fracgrasp batch data/crops.csv``) run in different ways, in
+the same run, with the same reports.
 
-Both ways run :func:`fracgrasp.reports.batch.run_batch` on the same rows, backend and workers
+Every way runs :func:`fracgrasp.reports.batch.run_batch` on the same rows, backend and workers
 (default: every row of ``data/crops.csv``, Dask, 2 workers, as ``make reproduce`` does), each into
 a folder of its own, every report redone (``force``):
 
 * ``fresh``: :func:`fracgrasp.reports.notebooks.run_notebook` runs each report in a kernel of its
-  own (the batch before issue 21's report work): each pays for the kernel's start, the template's
-  imports and the package's first calls;
-* ``warm``: the batch's default, :func:`fracgrasp.reports.notebooks.run_in_warm_kernel`: each
-  worker keeps one kernel, put back to a clean state before every report.
+  own, Dask's workers as processes with Dask's own settings (the batch before issue 21's report
+  work): each report pays for the kernel's start, the template's imports and the package's first calls;
+* ``warm``: :func:`fracgrasp.reports.notebooks.run_in_warm_kernel` (each worker keeps one kernel,
+  put back to a clean state before every report), the workers still processes with Dask's own
+  settings (the batch before its workers became threads);
+* ``threads``: the batch's default: warm kernels, the ``LocalCluster``'s workers threads of the
+  batch's process (``BatchOptions.processes=False``) and its dashboard bookkeeping off
+  (:data:`fracgrasp.reports.batch.LOCAL_CLUSTER_CONFIG`).
 
 Each way's time is its wall time and its CPU time, this process's and every process below it
-(``getrusage`` of self and children: Dask's nannies and workers and their kernels, all waited
-for by the time the batch returns), with the load before and after (``os.getloadavg``).  The
-reports are then compared row by row: ``summary.json`` exactly, but for the run times it
-records (keys ``seconds``), the HTML report's text (the Sobol study's run time, the one timing
-the report prints, masked), the figures' pixels (same size, every pixel equal) and the executed
-notebook's outputs and execution counts.  The two ways run in the order given (``--ways``); on
-a shared machine run it at a quiet moment, or twice in both orders::
+(``getrusage`` of self and children: Dask's workers and their kernels, all waited for by the time
+the batch returns), with the load before and after (``os.getloadavg``).  The reports are then
+compared row by row: ``summary.json`` exactly, but for the run times it records (keys
+``seconds``), with the largest relative difference of its numbers printed; the HTML report's text
+(the Sobol study's run time, the one timing the report prints, masked), the figures' pixels (same
+size, every pixel equal) and the executed notebook's outputs and execution counts.  The ways run in
+the order given (``--ways``); on a shared machine run it at a quiet moment, or twice in both orders::
 
-    .venv/bin/python benchmarks/bench_batch.py                     # every row, as make reproduce
+    .venv/bin/python benchmarks/bench_batch.py                     # warm,threads: every row, as make reproduce
     .venv/bin/python benchmarks/bench_batch.py --only tomato,cherry,cucumber --backend local
-    .venv/bin/python benchmarks/bench_batch.py --ways warm,fresh
+    .venv/bin/python benchmarks/bench_batch.py --ways threads,warm
+    .venv/bin/python benchmarks/bench_batch.py --ways fresh,threads
 """
 
 from __future__ import annotations
@@ -44,7 +49,12 @@ import numpy as np
 
 from fracgrasp.reports import batch, index, notebooks
 
-RUNNERS = {"fresh": notebooks.run_notebook, "warm": notebooks.run_in_warm_kernel}
+WAYS = {
+    "fresh": (notebooks.run_notebook, True, {}),
+    "warm": (notebooks.run_in_warm_kernel, True, {}),
+    "threads": (notebooks.run_in_warm_kernel, False, dict(batch.LOCAL_CLUSTER_CONFIG)),
+}
+"""Each way: its report runner, whether the LocalCluster's workers are processes, its Dask settings."""
 
 TIMING_KEYS = {"seconds"}
 """Keys of ``summary.json`` that hold a run time (they differ between any two runs)."""
@@ -62,22 +72,50 @@ def _cpu() -> float:
 
 
 def run_way(way: str, jobs, out: Path, args) -> dict:
+    runner, processes, settings = WAYS[way]
     load0 = os.getloadavg()[0]
     c0, w0 = _cpu(), time.perf_counter()
     options = batch.BatchOptions(
         backend=args.backend,
         workers=args.workers,
+        processes=processes,
         force=True,
         progress=False,
-        runner=RUNNERS[way],
+        runner=runner,
     )
-    results = batch.run_batch(jobs, out, options)
+    kept = batch.LOCAL_CLUSTER_CONFIG
+    batch.LOCAL_CLUSTER_CONFIG = settings  # read by the batch as it starts its cluster
+    try:
+        results = batch.run_batch(jobs, out, options)
+    finally:
+        batch.LOCAL_CLUSTER_CONFIG = kept
     cpu, wall = _cpu() - c0, time.perf_counter() - w0
     failed = [r.name for r in results if r.status != "ok"]
     return {"cpu": cpu, "wall": wall, "load": (load0, os.getloadavg()[0]), "failed": failed}
 
 
 # -- comparing two reports -------------------------------------------------------
+
+
+def _numbers(obj, where=""):
+    """``(path, value)`` of every number in a summary (bools are words, not numbers)."""
+    if isinstance(obj, dict):
+        for k, v in obj.items():
+            yield from _numbers(v, f"{where}/{k}")
+    elif isinstance(obj, list):
+        for i, v in enumerate(obj):
+            yield from _numbers(v, f"{where}/{i}")
+    elif isinstance(obj, int | float) and not isinstance(obj, bool):
+        yield where, float(obj)
+
+
+def largest_difference(a: dict, b: dict) -> float:
+    """The largest relative difference (absolute below 1) between the numbers two summaries share
+    at the same place; inf when they hold numbers at different places."""
+    na, nb = dict(_numbers(_without_timings(a))), dict(_numbers(_without_timings(b)))
+    if na.keys() != nb.keys():
+        return float("inf")
+    return max((abs(x - nb[k]) / max(1.0, abs(x), abs(nb[k])) for k, x in na.items()), default=0.0)
 
 
 def _without_timings(obj):
@@ -151,14 +189,16 @@ def _outputs(path: Path) -> list:
     return out
 
 
-def compare_reports(a: Path, b: Path) -> tuple[list[str], int]:
-    """What differs between two report folders of one crop (empty: nothing), and the figure count."""
+def compare_reports(a: Path, b: Path) -> tuple[list[str], int, float]:
+    """What differs between two report folders of one crop (empty: nothing), the figure count and
+    the summaries' largest difference (:func:`largest_difference`)."""
     slug = a.name
     differ = []
     sa = json.loads((a / "summary.json").read_text())
     sb = json.loads((b / "summary.json").read_text())
     if _without_timings(sa) != _without_timings(sb):
         differ.append("summary.json")
+    gap = largest_difference(sa, sb)
     ta, fa = _page(a / f"{slug}.html")
     tb, fb = _page(b / f"{slug}.html")
     if ta != tb:
@@ -169,7 +209,7 @@ def compare_reports(a: Path, b: Path) -> tuple[list[str], int]:
         differ.append("figures")
     if _outputs(a / f"{slug}.ipynb") != _outputs(b / f"{slug}.ipynb"):
         differ.append("notebook outputs")
-    return differ, len(fa)
+    return differ, len(fa), gap
 
 
 def index_write_ms(out: Path, repeat: int = 20) -> float:
@@ -193,12 +233,14 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--only", default="", help="crop names, comma separated (default: every row)")
     ap.add_argument("--backend", default="dask", choices=("dask", "local", "serial"))
     ap.add_argument("--workers", type=int, default=2)
-    ap.add_argument("--ways", default="fresh,warm", help="fresh,warm in the order to run them")
+    ap.add_argument(
+        "--ways", default="warm,threads", help=f"two or one of {sorted(WAYS)}, in the order to run"
+    )
     ap.add_argument("--keep", type=Path, default=None, help="folder to keep the reports in")
     args = ap.parse_args(argv)
     ways = [w.strip() for w in args.ways.split(",") if w.strip()]
-    if not ways or any(w not in RUNNERS for w in ways):
-        ap.error(f"--ways takes fresh and/or warm, got {args.ways!r}")
+    if not ways or len(ways) > 2 or any(w not in WAYS for w in ways) or len(set(ways)) < len(ways):
+        ap.error(f"--ways takes one or two of {sorted(WAYS)}, got {args.ways!r}")
     only = [n.strip() for n in args.only.split(",") if n.strip()] or None
     jobs = batch.crop_jobs(only=only)
     print(
@@ -211,28 +253,30 @@ def main(argv: list[str] | None = None) -> int:
         runs[way] = run_way(way, jobs, root / way, args)
         r = runs[way]
         print(
-            f"  {way:>5}: wall {r['wall']:6.1f} s, CPU {r['cpu']:6.1f} s "
+            f"  {way:>7}: wall {r['wall']:6.1f} s, CPU {r['cpu']:6.1f} s "
             f"({r['cpu'] / len(jobs):.1f} s a report), load {r['load'][0]:.2f} -> "
             f"{r['load'][1]:.2f}" + (f", FAILED: {r['failed']}" if r["failed"] else ""),
             flush=True,
         )
     if len(runs) == 2:
         a, b = (runs[w] for w in ways)
-        ratio = {w: runs[w]["cpu"] for w in ways}
-        print(
-            f"  CPU fresh / warm: {ratio['fresh'] / ratio['warm']:.2f}; "
-            f"wall fresh / warm: {runs['fresh']['wall'] / runs['warm']['wall']:.2f}"
-        )
-        same = 0
+        same, gap = 0, 0.0
         for job in jobs:
-            differ, figures = compare_reports(root / ways[0] / job.slug, root / ways[1] / job.slug)
+            differ, figures, g = compare_reports(
+                root / ways[0] / job.slug, root / ways[1] / job.slug
+            )
             same += not differ
+            gap = max(gap, g)
             print(
                 f"    {job.name}: {'same' if not differ else 'DIFFER: ' + ', '.join(differ)} "
-                f"({figures} figures)"
+                f"({figures} figures, summaries' largest difference {g:.1e})"
             )
         print(
-            f"  reports the same (summary, text, figures' pixels, outputs): {same} of {len(jobs)}"
+            f"  CPU {ways[0]} / {ways[1]}: {a['cpu'] / b['cpu']:.2f} ({a['cpu']:.1f} -> "
+            f"{b['cpu']:.1f} s, {100 * (1 - b['cpu'] / a['cpu']):.0f} % less); wall "
+            f"{ways[0]} / {ways[1]}: {a['wall'] / b['wall']:.2f}; summaries' largest "
+            f"difference {gap:.1e}; reports the same (summary, text, figures' pixels, outputs): "
+            f"{same} of {len(jobs)}"
         )
     last = root / ways[-1]
     print(f"  index page: {index_write_ms(last):.1f} ms CPU a write; reports in {root}")

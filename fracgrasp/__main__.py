@@ -72,10 +72,16 @@ def _add_run_options(p: argparse.ArgumentParser) -> None:
         metavar="SECONDS",
         help="how long to wait for --scheduler before giving up (default 10)",
     )
-    p.add_argument(
+    workers_as = p.add_mutually_exclusive_group()
+    workers_as.add_argument(
         "--threads",
         action="store_true",
-        help="Dask LocalCluster workers as threads instead of processes",
+        help="Dask LocalCluster workers as threads of this process (the default)",
+    )
+    workers_as.add_argument(
+        "--processes",
+        action="store_true",
+        help="Dask LocalCluster workers as processes instead of threads",
     )
     p.add_argument(
         "--force",
@@ -271,7 +277,7 @@ def _run(args) -> int:
             backend=args.backend,
             workers=args.workers,
             scheduler=args.scheduler,
-            processes=not args.threads,
+            processes=args.processes,
             force=args.force,
             retry_failed=args.retry_failed,
             progress=not args.quiet,

@@ -407,7 +407,7 @@ def _wait_for(condition, proc, seconds=120.0):
 
 
 @pytest.mark.slow  # a batch process (and its workers) importing the package
-@pytest.mark.parametrize("backend", ["serial", "local", "dask"])
+@pytest.mark.parametrize("backend", ["serial", "local", "dask", "dask --processes"])
 def test_ctrl_c_stops_at_once_starts_nothing_and_leaves_true_books(tmp_path, backend):
     names = ["done", "a", "b", "c", "d"]
     table = _table(tmp_path, names)
@@ -420,8 +420,8 @@ def test_ctrl_c_stops_at_once_starts_nothing_and_leaves_true_books(tmp_path, bac
     finally:
         del os.environ["FAKE_CALLS"]
     calls.unlink()
-    argv = ["batch", str(table), "--out", str(out), "--backend", backend, "--workers", "2"]
-    argv += ["--quiet"] + [f"--set={k}={v}" for k, v in TINY.items()]
+    argv = ["batch", str(table), "--out", str(out), "--backend", *backend.split(), "--workers"]
+    argv += ["2", "--quiet"] + [f"--set={k}={v}" for k, v in TINY.items()]
     env = {"FAKE_CALLS": str(calls), "FAKE_RELEASE": str(tmp_path / "never")}
     proc = _cli_in_subprocess(argv, env)
     try:

@@ -635,13 +635,30 @@ def _run_pool(group, pending, on_done, workers, retry_broken: bool) -> None:
     pool.shutdown(wait=True)
 
 
+LOCAL_CLUSTER_CONFIG: Mapping[str, object] = {
+    "distributed.worker.profile.enabled": False,
+    "distributed.admin.tick.interval": "1s",
+    "distributed.admin.system-monitor.interval": "5s",
+}
+"""Dask settings of the ``LocalCluster`` a batch starts (a cluster given by its address keeps its own).
+
+Each is bookkeeping for a dashboard, which a batch's cluster does not have (``dashboard_address=None``):
+the workers' statistical profiler, sampling every worker thread's stack every 10 ms; the event loops'
+health check, every 20 ms in the batch and every worker (the warning of a loop blocked for 3 s still
+comes, within 1 s of it); and the resource monitor, every 500 ms.  Measured with
+``benchmarks/bench_batch.py``: an idle 2-worker cluster takes about 4.5 s of CPU every 30 s with
+Dask's defaults, 1.3 s with these, and the reports are the same."""
+
+
 def _dask_client(scheduler, workers, processes, timeout):
+    import dask
     from distributed import Client, LocalCluster
 
     if not scheduler:
         # its worker processes inherit the ignored SIGINT; the scheduler's HTTP port (no
-        # dashboard here) moving aside for another cluster on this machine is not news
-        with _DeferredSigint(), warnings.catch_warnings():
+        # dashboard here) moving aside for another cluster on this machine is not news;
+        # the nannies hand the settings to their workers as they start them
+        with _DeferredSigint(), warnings.catch_warnings(), dask.config.set(LOCAL_CLUSTER_CONFIG):
             warnings.filterwarnings("ignore", "Port .* is already in use", UserWarning)
             cluster = LocalCluster(
                 n_workers=workers,
@@ -767,7 +784,11 @@ class BatchOptions:
     scheduler : str, optional
         Address of a running Dask scheduler (``backend='dask'``).
     processes : bool
-        Dask LocalCluster workers as processes (default) or threads.
+        Dask LocalCluster workers as processes, or as threads of this process (default).  A
+        report runs in its kernel's process either way; a worker only drives that kernel
+        (papermill) and writes the HTML, so a process of its own per worker mostly adds its
+        imports and Dask's traffic: the 10-row batch at full size took about 30 % less CPU in
+        threads (``benchmarks/bench_batch.py --ways warm,threads``), the same reports.
     template : path, optional
         The report notebook (default :data:`REPORT_TEMPLATE`).
     code : str, optional
@@ -801,7 +822,7 @@ class BatchOptions:
     backend: str = "dask"
     workers: int = 2
     scheduler: str | None = None
-    processes: bool = True
+    processes: bool = False
     template: str | Path | None = None
     code: str | None = None
     force: bool = False
