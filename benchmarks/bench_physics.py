@@ -116,6 +116,23 @@ def compare_ramp(n: int) -> None:
     )
 
 
+REPEATS = 3
+"""Alternating runs of the old and the new code in :func:`compare_before` (each side's median
+is reported: the shared machine's load moves a single run's CPU by +-20 %)."""
+
+
+def _timed_pair(old, new, items) -> tuple[float, float, list, list]:
+    """Old and new over ``items``, :data:`REPEATS` times alternately: each side's median CPU
+    seconds and its answers (of the last run; every run gives the same)."""
+    times: dict = {"old": [], "new": []}
+    out: dict = {}
+    for _ in range(REPEATS):
+        for side, fn in (("old", old), ("new", new)):
+            t, out[side] = _timed(fn, items)
+            times[side].append(t)
+    return float(np.median(times["old"])), float(np.median(times["new"])), out["old"], out["new"]
+
+
 def _same_array(a, b) -> tuple[bool, float]:
     """Whether two optional arrays agree in shape and NaNs, and their largest relative difference."""
     if a is None or b is None:
@@ -208,19 +225,17 @@ def compare_before(n: int) -> None:
             run=module.SimulationRun(ensemble=agreement.STUDY_ENSEMBLE, ensemble_seed=ic[0]),
         )  # fmt: skip
 
-    t_old, a = _timed(ramp(old_sim), list(enumerate(cases)))
-    t_new, b = _timed(ramp(physics), list(enumerate(cases)))
+    t_old, t_new, a, b = _timed_pair(ramp(old_sim), ramp(physics), list(enumerate(cases)))
     checks = [_same_wrench(x, y) for x, y in zip(a, b, strict=True)]
     print(
-        f"slip ramp with its ensemble, {n} study cases, 1 process: {BEFORE} {t_old:.2f} s CPU, now "
+        f"slip ramp with its ensemble, {n} study cases, 1 process, median of {REPEATS}: {BEFORE} {t_old:.2f} s CPU, now "
         f"{t_new:.2f} s: {t_old / t_new:.2f} x; every field the same in {sum(c[0] for c in checks)} "
         f"of {n}, largest relative difference of a number {max(c[1] for c in checks):.1e}"
     )
     fm_cases = [fm.paper_case(name, q) for name in ("steel", "wood", "tomato") for q in (0.3, 0.95, 1.05, 3.0)]  # fmt: skip
     for name in ("steel", "wood", "tomato"):
         fm_cases += fm.map_cases(name, 5, 0)
-    t_old, a = _timed(old_fm.run_case, fm_cases)
-    t_new, b = _timed(fm.run_case, fm_cases)
+    t_old, t_new, a, b = _timed_pair(old_fm.run_case, fm.run_case, fm_cases)
     same, worst = 0, 0.0
     for x, y in zip(a, b, strict=True):
         rx, ry = x["result"], y["result"]
@@ -239,7 +254,7 @@ def compare_before(n: int) -> None:
             worst = max(worst, rel)
         same += bool(ok)
     print(
-        f"failure motion, {len(fm_cases)} cases (the paper's and Fig. 9 sites), 1 process: {BEFORE} "
+        f"failure motion, {len(fm_cases)} cases (the paper's and Fig. 9 sites), 1 process, median of {REPEATS}: {BEFORE} "
         f"{t_old:.2f} s CPU, now {t_new:.2f} s: {t_old / t_new:.2f} x; outcome, reason, final "
         f"rotation, joint reaction and log the same in {same} of {len(fm_cases)}, largest relative "
         f"difference {worst:.1e}"

@@ -11,6 +11,7 @@ from fracgrasp.grasping.conic import socp_max_wrench
 from fracgrasp.grasping.grasp import Contact, Grasp, antipodal_grasp
 from fracgrasp.grasping.planner import Beam
 from fracgrasp.physics import agreement
+from fracgrasp.physics import failure_motion as fm
 from fracgrasp.physics import simulation as physics
 
 CYLINDER = {"kind": "cylinder", "radius": 0.01, "length": 0.04}
@@ -337,3 +338,41 @@ def test_ensemble_member_model_is_the_compiled_model_of_the_moved_grasp():
     assert a.status == b.status == "ok"
     assert a.value == pytest.approx(b.value, rel=3 * physics.ONSET_TOL)
     assert a.value == pytest.approx(2 * 0.3 * 8.0, rel=1e-3)
+
+
+def test_displacement_is_the_largest_norm_of_the_tips_motion():
+    # The ramp's slip reading (issue 21 takes one square root per chunk, of the largest square):
+    # against the straightforward norm of every tip's motion at every step, bit for bit.
+    rng = np.random.default_rng(7)
+    grasp, shape, _, _ = agreement.study_case(0, 2)
+    gm = physics.build_grasp_model(grasp, shape)
+    run = physics._Run(gm, np.eye(6)[0], 1.0, np.ones(grasp.n_contacts), np.ones(grasp.n_contacts))
+    pts = np.array([c.position for c in grasp.contacts])
+    x0, r0 = 1e-4 * rng.normal(size=3), np.linalg.qr(rng.normal(size=(3, 3)))[0]
+    turns = [np.linalg.qr(np.eye(3) + 1e-3 * rng.normal(size=(3, 3)))[0] for _ in range(10)]
+    rs = np.array([(t @ r0).reshape(-1) for t in turns])
+    xs = x0 + 1e-6 * rng.normal(size=(10, 3))
+    expected = max(
+        float(np.linalg.norm((p - x0) @ (r.reshape(3, 3) @ r0.T).T + x - p)) / gm.size
+        for r, x in zip(rs, xs, strict=True)
+        for p in pts
+    )
+    got = run._displacement((pts - x0, r0), xs, rs, pts, None)
+    assert abs(got / expected - 1) < 1e-15 and expected > 1e-5  # a real motion, not zero
+
+
+@pytest.mark.parametrize(
+    ("name", "quality", "outcome"), [("wood", 3.0, "broke"), ("tomato", 0.3, "slipped")]
+)
+def test_failure_motion_read_in_blocks_is_the_chunk_by_chunk_run(
+    name, quality, outcome, monkeypatch
+):
+    # Outcomes read over OUTCOME_CHUNKS log chunks at once (issue 21), then stepped again to the
+    # end, against reading every chunk: the same outcome, rotation, reaction and log.
+    case = fm.paper_case(name, quality)
+    block = fm.run_case(case)["result"]
+    monkeypatch.setattr(fm, "OUTCOME_CHUNKS", 1)
+    each = fm.run_case(case)["result"]
+    assert block.outcome == each.outcome == outcome and block.reason == each.reason
+    assert block.angle == each.angle and np.array_equal(block.moment, each.moment)
+    assert block.rows == each.rows and len(block.rows) > 2 * fm.OUTCOME_CHUNKS
