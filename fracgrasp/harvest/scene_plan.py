@@ -130,6 +130,7 @@ class ScenePlan:
         """
         r = self.recommendation
         s95 = r.get("squeeze_95")
+        removed = self.filter.summary()  # one pass over every pair's reason (~50 ms a crop)
         return {
             "scene_strategy": r.get("task") if r.get("index") is not None else self.strategy,
             "scene_strategy_rule": RULES["scene" if self.strategy is None else "plan"],
@@ -141,8 +142,8 @@ class ScenePlan:
             "scene": self.scene.name,
             "failure_point": self.scene.failure_point,
             "gripper": self.gripper.name,
-            "candidates_removed": self.filter.summary()["pairs"] - self.filter.summary()["kept"],
-            "removed_by": self.filter.summary(),
+            "candidates_removed": removed["pairs"] - removed["kept"],
+            "removed_by": removed,
             "p_success": r.get("p"),
             "p_success_low": r.get("p_low"),
             "p_success_high": r.get("p_high"),
