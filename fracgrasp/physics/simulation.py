@@ -119,7 +119,6 @@ import atexit
 import copy
 import math
 import multiprocessing
-import multiprocessing.forkserver
 import signal
 from dataclasses import dataclass, field, replace
 from typing import Any
@@ -1054,20 +1053,9 @@ def worker_pool(processes: int):
     if n not in _POOLS:
         context = multiprocessing.get_context("forkserver")
         context.set_forkserver_preload(list(WORKER_PRELOAD))
-        if not _POOLS:  # at exit after every pool's terminate (atexit runs last in, first out)
-            atexit.register(_stop_fork_server)
         _POOLS[n] = context.Pool(n, _ignore_interrupts)
         atexit.register(_POOLS[n].terminate)
     return _POOLS[n]
-
-
-def _stop_fork_server() -> None:
-    """Stop the fork server and wait for it, at exit: it has reaped the workers it forked, so their
-    CPU then counts in this process's children (``/usr/bin/time`` of a notebook run sees it; left
-    to exit on its own, the server's CPU and its workers' were lost to the caller's accounting)."""
-    stop = getattr(multiprocessing.forkserver._forkserver, "_stop", None)  # the stdlib's own stop
-    if stop is not None:
-        stop()
 
 
 def _ignore_interrupts() -> None:
