@@ -7,6 +7,7 @@ runs) compute alike, such as the agreement study or a failure-motion case.
 
 from __future__ import annotations
 
+import gc
 import hashlib
 import os
 import pickle
@@ -36,6 +37,19 @@ from fracgrasp.robots import models as robots  # noqa: E402
 # machine never turns a slow example into a deadline error.
 settings.register_profile("fracgrasp", deadline=None, derandomize=True, print_blob=True)
 settings.load_profile("fracgrasp")
+
+# The cyclic collector's full walks visit every object alive, and most are the package's and its
+# stack's modules, functions and classes, imported here and while test modules are collected:
+# frozen (gc.freeze, here and once collection is done) they stay alive as they would, and are
+# no longer walked (shard 0/2 of make unit: its collections 2.3 -> 1.2 s of CPU, load ~3.5).
+# Objects the tests make are collected as before.
+gc.freeze()
+
+
+@pytest.hookimpl(trylast=True)
+def pytest_collection_finish(session):
+    """What collection imported is frozen too (see :func:`gc.freeze` above)."""
+    gc.freeze()
 
 
 def _shard() -> tuple[int | None, dict[str, int] | None]:
