@@ -16,17 +16,21 @@ a folder of its own, every report redone (``force``):
   (:data:`fracgrasp.reports.batch.LOCAL_CLUSTER_CONFIG`).
 
 Each way's time is its wall time and its CPU time, this process's and every process below it
-(``getrusage`` of self and children: Dask's workers and their kernels, all waited for by the time
-the batch returns), with the load before and after (``os.getloadavg``).  The reports are then
+(``getrusage`` of self and children: Dask's workers and their kernels, waited for by the time the
+batch returns; this process is their subreaper, so one whose parent ended first is counted too:
+``/usr/bin/time`` misses such a process, one a run with worker processes), with the load before
+and after (``os.getloadavg``).  The reports are then
 compared row by row: ``summary.json`` exactly, but for the run times it records (keys
 ``seconds``), with the largest relative difference of its numbers printed; the HTML report's text
 (the Sobol study's run time, the one timing the report prints, masked), the figures' pixels (same
-size, every pixel equal) and the executed notebook's outputs and execution counts.  The ways run in
-the order given (``--ways``); on a shared machine run it at a quiet moment, or twice in both orders::
+size, every pixel equal) and the executed notebook's outputs and execution counts.  Each way runs in a
+process of its own, as the command line does (its imports counted, nothing of an earlier way's
+cluster left in it), in the order given (``--ways``); ``--rounds 2`` runs them again in the other
+order and compares the means (a shared machine's load moves the CPU of a batch by 10-20 %)::
 
     .venv/bin/python benchmarks/bench_batch.py                     # warm,threads: every row, as make reproduce
     .venv/bin/python benchmarks/bench_batch.py --only tomato,cherry,cucumber --backend local
-    .venv/bin/python benchmarks/bench_batch.py --ways threads,warm
+    .venv/bin/python benchmarks/bench_batch.py --rounds 2              # warm, threads, threads, warm
     .venv/bin/python benchmarks/bench_batch.py --ways fresh,threads
 """
 
@@ -63,6 +67,37 @@ RUN_TIME = re.compile(r"samples, [0-9.]+ s\)")
 """The Sobol study's run time in its sentence of the report ("3072 samples, 2.24 s)")."""
 
 
+def _adopt_orphans() -> bool:
+    """Make this process the reaper of its orphaned descendants (Linux ``PR_SET_CHILD_SUBREAPER``).
+
+    A process whose parent ended first (with worker processes, a worker's helper outliving it) is
+    then handed to this process, not to init, so :func:`_cpu` counts its CPU too once
+    :func:`_reap_orphans` has waited for it.  False where the call is not available.
+    """
+    import ctypes
+
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        return libc.prctl(36, 1, 0, 0, 0) == 0  # PR_SET_CHILD_SUBREAPER
+    except (OSError, AttributeError):
+        return False
+
+
+def _reap_orphans(seconds: float = 30.0) -> int:
+    """Wait for the descendants handed to this process (:func:`_adopt_orphans`); how many there were."""
+    reaped, deadline = 0, time.monotonic() + seconds
+    while time.monotonic() < deadline:
+        try:
+            pid, _ = os.waitpid(-1, os.WNOHANG)
+        except ChildProcessError:
+            break
+        if pid:
+            reaped += 1
+        else:
+            time.sleep(0.1)
+    return reaped
+
+
 def _cpu() -> float:
     me, kids = (
         resource.getrusage(resource.RUSAGE_SELF),
@@ -71,27 +106,49 @@ def _cpu() -> float:
     return me.ru_utime + me.ru_stime + kids.ru_utime + kids.ru_stime
 
 
-def run_way(way: str, jobs, out: Path, args) -> dict:
-    runner, processes, settings = WAYS[way]
-    load0 = os.getloadavg()[0]
-    c0, w0 = _cpu(), time.perf_counter()
+def _child(spec: dict) -> None:
+    """One way's batch, in a process of its own (what :func:`run_way` starts); prints its failures."""
+    runner, processes, settings = WAYS[spec["way"]]
     options = batch.BatchOptions(
-        backend=args.backend,
-        workers=args.workers,
+        backend=spec["backend"],
+        workers=spec["workers"],
         processes=processes,
         force=True,
         progress=False,
         runner=runner,
     )
-    kept = batch.LOCAL_CLUSTER_CONFIG
     batch.LOCAL_CLUSTER_CONFIG = settings  # read by the batch as it starts its cluster
-    try:
-        results = batch.run_batch(jobs, out, options)
-    finally:
-        batch.LOCAL_CLUSTER_CONFIG = kept
-    cpu, wall = _cpu() - c0, time.perf_counter() - w0
-    failed = [r.name for r in results if r.status != "ok"]
-    return {"cpu": cpu, "wall": wall, "load": (load0, os.getloadavg()[0]), "failed": failed}
+    results = batch.run_batch(batch.crop_jobs(only=spec["only"]), Path(spec["out"]), options)
+    print(json.dumps([r.name for r in results if r.status != "ok"]))
+
+
+def run_way(way: str, only, out: Path, args) -> dict:
+    """One way's batch in a fresh process, as the command line runs it (its imports included, and
+    nothing of an earlier way's cluster left in it): CPU of that process and all below it."""
+    import subprocess
+
+    spec = {"way": way, "only": only, "backend": args.backend, "workers": args.workers}
+    spec["out"] = str(out)
+    load0 = os.getloadavg()[0]
+    c0, w0 = _cpu(), time.perf_counter()
+    done = subprocess.run(
+        [sys.executable, __file__, "--child", json.dumps(spec)],
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    wall = time.perf_counter() - w0
+    orphans = _reap_orphans()
+    cpu = _cpu() - c0
+    lines = done.stdout.strip().splitlines()
+    failed = json.loads(lines[-1]) if done.returncode == 0 and lines else [done.stderr[-2000:]]
+    return {
+        "cpu": cpu,
+        "wall": wall,
+        "load": (load0, os.getloadavg()[0]),
+        "failed": failed,
+        "orphans": orphans,
+    }
 
 
 # -- comparing two reports -------------------------------------------------------
@@ -229,12 +286,19 @@ def index_write_ms(out: Path, repeat: int = 20) -> float:
 
 
 def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else argv
+    if argv[:1] == ["--child"]:
+        _child(json.loads(argv[1]))
+        return 0
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--only", default="", help="crop names, comma separated (default: every row)")
     ap.add_argument("--backend", default="dask", choices=("dask", "local", "serial"))
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument(
         "--ways", default="warm,threads", help=f"two or one of {sorted(WAYS)}, in the order to run"
+    )
+    ap.add_argument(
+        "--rounds", type=int, default=1, help="rounds, each in the order of the last reversed"
     )
     ap.add_argument("--keep", type=Path, default=None, help="folder to keep the reports in")
     args = ap.parse_args(argv)
@@ -247,19 +311,26 @@ def main(argv: list[str] | None = None) -> int:
         f"bench_batch: {len(jobs)} report(s), backend {args.backend}, {args.workers} worker(s), "
         f"FRACGRASP_QUICK={os.environ.get('FRACGRASP_QUICK', '')!r}, load {os.getloadavg()[0]:.2f}"
     )
-    root = Path(args.keep or tempfile.mkdtemp(prefix="bench_batch_"))
-    runs = {}
-    for way in ways:
-        runs[way] = run_way(way, jobs, root / way, args)
-        r = runs[way]
+    if not _adopt_orphans():
         print(
-            f"  {way:>7}: wall {r['wall']:6.1f} s, CPU {r['cpu']:6.1f} s "
-            f"({r['cpu'] / len(jobs):.1f} s a report), load {r['load'][0]:.2f} -> "
-            f"{r['load'][1]:.2f}" + (f", FAILED: {r['failed']}" if r["failed"] else ""),
-            flush=True,
+            "  (no child subreaper here: the CPU of a process orphaned by its parent is not counted)"
         )
+    root = Path(args.keep or tempfile.mkdtemp(prefix="bench_batch_"))
+    runs: dict[str, list[dict]] = {w: [] for w in ways}
+    for n in range(max(1, args.rounds)):
+        for way in ways if n % 2 == 0 else ways[::-1]:
+            r = run_way(way, only, root / way, args)
+            runs[way].append(r)
+            print(
+                f"  {way:>7}: wall {r['wall']:6.1f} s, CPU {r['cpu']:6.1f} s "
+                f"({r['cpu'] / len(jobs):.1f} s a report), load {r['load'][0]:.2f} -> "
+                f"{r['load'][1]:.2f}, orphans reaped {r['orphans']}"
+                + (f", FAILED: {r['failed']}" if r["failed"] else ""),
+                flush=True,
+            )
     if len(runs) == 2:
-        a, b = (runs[w] for w in ways)
+        a, b = (float(np.mean([r["cpu"] for r in runs[w]])) for w in ways)
+        wa, wb = (float(np.mean([r["wall"] for r in runs[w]])) for w in ways)
         same, gap = 0, 0.0
         for job in jobs:
             differ, figures, g = compare_reports(
@@ -272,11 +343,10 @@ def main(argv: list[str] | None = None) -> int:
                 f"({figures} figures, summaries' largest difference {g:.1e})"
             )
         print(
-            f"  CPU {ways[0]} / {ways[1]}: {a['cpu'] / b['cpu']:.2f} ({a['cpu']:.1f} -> "
-            f"{b['cpu']:.1f} s, {100 * (1 - b['cpu'] / a['cpu']):.0f} % less); wall "
-            f"{ways[0]} / {ways[1]}: {a['wall'] / b['wall']:.2f}; summaries' largest "
-            f"difference {gap:.1e}; reports the same (summary, text, figures' pixels, outputs): "
-            f"{same} of {len(jobs)}"
+            f"  mean CPU {ways[0]} / {ways[1]}: {a / b:.2f} ({a:.1f} -> {b:.1f} s, "
+            f"{100 * (1 - b / a):.0f} % less); wall {ways[0]} / {ways[1]}: {wa / wb:.2f}; "
+            f"summaries' largest difference {gap:.1e}; reports the same (summary, text, figures' "
+            f"pixels, outputs): {same} of {len(jobs)}"
         )
     last = root / ways[-1]
     print(f"  index page: {index_write_ms(last):.1f} ms CPU a write; reports in {root}")
