@@ -49,12 +49,14 @@ from pathlib import Path
 
 import numpy as np
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from baseline import env_with, package_at  # noqa: E402
+
 GOAL_S = 10.0  # issue 21 §3: a crop plan in at most 10 s of one core
 
 BASELINE = "5c04ffe"
 """The last commit before issue 21's per-crop plan work (the ``before`` way's package)."""
 
-ROOT = Path(__file__).resolve().parents[1]
 
 WAYS = ("new", "before", "per_sample", "old_filter")
 DEFAULT_WAYS = ("new", "before", "per_sample")
@@ -113,14 +115,7 @@ def _child(name: str, way: str, out: str) -> None:
 
 def _env(way: str, roots: dict) -> dict:
     """The child's environment: one thread, full size, the way's package first on the path."""
-    env = dict(os.environ, OMP_NUM_THREADS="1", OPENBLAS_NUM_THREADS="1", MKL_NUM_THREADS="1")
-    env.pop("FRACGRASP_QUICK", None)
-    root = roots.get("before" if way == "before" else "new")
-    if root is not None:
-        env["PYTHONPATH"] = os.pathsep.join(
-            [str(root)] + [p for p in [os.environ.get("PYTHONPATH")] if p]
-        )
-    return env
+    return env_with(roots.get("before" if way == "before" else "new"))
 
 
 def _run(name: str, way: str, roots: dict) -> dict:
@@ -130,27 +125,6 @@ def _run(name: str, way: str, roots: dict) -> dict:
         subprocess.run(cmd, env=_env(way, roots), check=True, stderr=subprocess.DEVNULL, cwd=tmp)
         with open(out, "rb") as fh:
             return pickle.load(fh)
-
-
-def _baseline(commit: str) -> Path:
-    """The package at ``commit`` under ``build/bench_baseline/<commit>/`` (made once; its numba
-    cache stays there, so a later run loads it)."""
-    full = subprocess.run(
-        ["git", "-C", str(ROOT), "rev-parse", "--verify", f"{commit}^{{commit}}"],
-        check=True,
-        capture_output=True,
-        text=True,
-    ).stdout.strip()
-    where = ROOT / "build" / "bench_baseline" / full[:12]
-    if not (where / "fracgrasp" / "__init__.py").exists():
-        where.mkdir(parents=True, exist_ok=True)
-        archive = subprocess.run(
-            ["git", "-C", str(ROOT), "archive", full, "fracgrasp"], check=True, capture_output=True
-        ).stdout
-        subprocess.run(["tar", "-x", "-C", str(where)], input=archive, check=True)
-    if not (where / "data").exists():
-        (where / "data").symlink_to(ROOT / "data")
-    return where
 
 
 def _max_rel(a, b) -> float:
@@ -230,8 +204,8 @@ def main(argv=None) -> int:
         ap.error(f"--ways: expected 'new' and some of {WAYS}, got {args.ways!r}")
     others = [w for w in ways if w != "new"]
     roots = {
-        "before": _baseline(args.baseline) if "before" in ways else None,
-        "new": None if args.new is None else _baseline(args.new),
+        "before": package_at(args.baseline) if "before" in ways else None,
+        "new": None if args.new is None else package_at(args.new),
     }
     names = args.rows or [r.name for r in read_crop_table()]
     print(f"load at start {os.getloadavg()}  (CPU s of one core per crop plan, full size)")
