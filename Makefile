@@ -118,6 +118,9 @@ CORETYPE_TESTS := tests/test_quality.py tests/test_max_wrench_continuity.py \
 	tests/test_engine.py tests/test_engine_elliptic.py tests/test_engine_robust.py \
 	tests/test_bounded_simplex.py
 CORETYPE := OPENBLAS_CORETYPE=$(OTHER_CORETYPE) FRACGRASP_QUICK=1 OMP_NUM_THREADS=1
+# pytest without the plugins that only nbmake's notebook runs and async tests would use (nbmake,
+# anyio: ~0.7 s of CPU a process to load); the runs that execute notebooks through nbmake keep them
+PYTEST := $(PY) -m pytest -p no:nbmake -p no:anyio
 # $(call timed,COMMAND): echo COMMAND, run it, print the step's wall time whatever it returns.
 timed = @t0=$$(date +%s); trap 'echo "[$@: $$(( $$(date +%s) - t0 )) s, ended $$(date +%T)]"' EXIT; echo '$(1)'; $(1)
 # The environment and the browser install at the same time (pip and apt-get both wait on the network),
@@ -158,17 +161,17 @@ $(addprefix test-perturbed-,$(PERTURB_SEEDS)): test-perturbed-%: $(STAMP)
 SLOW_STEPS := test-coretype-slow test-coretype-slow-batch
 SLOW_BATCH_TESTS := tests/test_batch.py tests/test_batch_faults.py
 test-coretype-slow: $(STAMP)
-	$(call timed,$(CORETYPE) $(PY) -m pytest tests -q -m "slow and not browser and not notebook" $(addprefix --ignore=,$(SLOW_BATCH_TESTS)))
+	$(call timed,$(CORETYPE) $(PYTEST) tests -q -m "slow and not browser and not notebook" $(addprefix --ignore=,$(SLOW_BATCH_TESTS)))
 test-coretype-slow-batch: $(STAMP)
-	$(call timed,$(CORETYPE) $(PY) -m pytest -q -m "slow and not browser and not notebook" $(SLOW_BATCH_TESTS))
+	$(call timed,$(CORETYPE) $(PYTEST) -q -m "slow and not browser and not notebook" $(SLOW_BATCH_TESTS))
 test-coretype-default: $(STAMP)
-	$(call timed,$(CORETYPE) $(PY) -m pytest -q -m "not slow and not browser and not notebook" $(CORETYPE_TESTS))
+	$(call timed,$(CORETYPE) $(PYTEST) -q -m "not slow and not browser and not notebook" $(CORETYPE_TESTS))
 
 # the default and notebook tiers and the doctests, with this machine's kernels (slow: make test-slow);
 # make unit runs the same without the notebook tier, in two processes (make test's steps already
 # keep both cores busy, so here it is one process: no module is imported or set up twice)
 test-unit: $(STAMP)
-	$(call timed,FRACGRASP_QUICK=1 OMP_NUM_THREADS=1 $(PY) -m pytest tests fracgrasp --doctest-modules -m "not browser and not slow")
+	$(call timed,FRACGRASP_QUICK=1 OMP_NUM_THREADS=1 $(PYTEST) tests fracgrasp --doctest-modules -m "not browser and not slow")
 
 # Each notebook runs once, into build/docs-notebooks: that it ran is the check, and its executed
 # copy is the docs page.
@@ -197,7 +200,7 @@ unit: numba-cache
 	@$(MAKE) --no-print-directory -j2 -Otarget $(addprefix unit-shard-,$(UNIT_SHARDS))
 
 $(addprefix unit-shard-,$(UNIT_SHARDS)): unit-shard-%: $(STAMP)
-	FRACGRASP_TEST_SHARD=$*/$(words $(UNIT_SHARDS)) FRACGRASP_QUICK=1 OMP_NUM_THREADS=1 $(PY) -m pytest tests fracgrasp --doctest-modules -m "not slow and not browser and not notebook"
+	FRACGRASP_TEST_SHARD=$*/$(words $(UNIT_SHARDS)) FRACGRASP_QUICK=1 OMP_NUM_THREADS=1 $(PYTEST) tests fracgrasp --doctest-modules -m "not slow and not browser and not notebook"
 
 # here, below the names they use (.PHONY expands its list where it stands); static pattern rules,
 # since make looks for no implicit rule of a phony target
