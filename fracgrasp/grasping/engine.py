@@ -469,11 +469,10 @@ def _by_support(progs, grasps, b: _Batch):
     order = np.argsort(inv, kind="stable")
     starts = np.concatenate([[0], np.cumsum(counts)[:-1]])
     slot[order] = np.arange(G * N) - np.repeat(starts, counts)
-    per_lp = Dl.reshape(G * N, n_t, r)
-    for tt in range(n_t):
-        dirs[inv, slot * n_t + tt] = per_lp[:, tt]
+    # placement p's directions fill slot slot[p] of its set's K slots of n_t directions each
+    dirs.reshape(len(uniq), K, n_t, r)[inv, slot] = Dl.reshape(G * N, n_t, r)
     s = support_reach(points, dirs, data)
-    out = s[inv[:, None], slot[:, None] * n_t + np.arange(n_t)[None, :]]
+    out = s.reshape(len(uniq), K, n_t)[inv, slot]
     return out.reshape(G, N, n_t), np.isnan(out).reshape(G, N, n_t)
 
 
