@@ -416,13 +416,15 @@ def _placement(R, t):
 @dataclass(frozen=True, eq=False)
 class _Batch:
     """The placements of a batch and their directions in the prescribed rows: ``R (G, N, 3, 3)``,
-    ``t (G, N, 3)``, ``Dl (G, N, n_t, r)`` (:func:`_placed_directions`), ``rows`` and their ``metric``."""
+    ``t (G, N, 3)``, ``Dl (G, N, n_t, r)`` (:func:`_placed_directions`), ``rows`` and their
+    ``metric``; and its grasps' primitive wrenches ``W (G, 6, m)``, which every method reads."""
 
     R: np.ndarray
     t: np.ndarray
     Dl: np.ndarray
     rows: list
     metric: np.ndarray
+    W: np.ndarray  # (G, 6, m): each grasp's primitive wrenches (its ForceProgram's W), stacked once
     known_sets: tuple | None = None  # (gidx, t_c, keys, inverse, first), when the caller has them
 
     @property
@@ -435,7 +437,7 @@ class _Batch:
 
     def take(self, idx) -> _Batch:
         """The placements of grasps ``idx`` only."""
-        return _Batch(self.R[idx], self.t[idx], self.Dl[idx], self.rows, self.metric)
+        return _Batch(self.R[idx], self.t[idx], self.Dl[idx], self.rows, self.metric, self.W[idx])
 
 
 def _by_support(progs, grasps, b: _Batch):
@@ -451,7 +453,7 @@ def _by_support(progs, grasps, b: _Batch):
         return values, flat
     G, N, n_t, r = Dl.shape
     gidx, t_c, uniq, inv, first = b.sets
-    Wset = _row_matrices(np.array([p.W for p in progs]), gidx[first], t_c[first], rows, metric)
+    Wset = _row_matrices(b.W, gidx[first], t_c[first], rows, metric)
     fmax = np.array([g.max_normal_force for g in grasps])[gidx[first]]
     blocks = _blocks(progs[0])
     points = [
@@ -488,7 +490,7 @@ def _by_simplex(progs, grasps, batch: _Batch, mask=None):
     G, N, n_t, r = Dl.shape
     gidx, t_c, _, inv, first = batch.sets
     at = (gidx[first], t_c[first], rows, metric)
-    Wc = _row_matrices(np.array([p.W for p in progs]), *at)  # (S, r, m)
+    Wc = _row_matrices(batch.W, *at)  # (S, r, m)
     P, U, _ = task_rows(_row_matrices(grasp_matrices(grasps), *at))
     E = P @ Wc  # (S, K, m): independent rows of unit scale
     lp = np.repeat(np.arange(G * N), n_t)
@@ -549,7 +551,7 @@ def _by_hull(progs, grasps, b: _Batch, torque_scale):
         return out.reshape(G, N, n_t)
     gidx, t_c, uniq, inv, first = b.sets
     blocks = _blocks(progs[0])
-    Wsets = _row_matrices(np.array([p.W for p in progs]), gidx[first], t_c[first], rows, metric)
+    Wsets = _row_matrices(b.W, gidx[first], t_c[first], rows, metric)
     for u in range(len(uniq)):
         idx = np.nonzero(inv == u)[0]
         Wset = Wsets[u]
@@ -815,7 +817,8 @@ def _solve(job: _Job, grasps):
     rows, metric6, method = job.rows, job.metric6, job.method
     metric = metric6[rows]
     Dl = _placed_directions(job.R, job.t, job.D, rows, metric if len(rows) == 3 else metric6)
-    b = _Batch(job.R, job.t, Dl, rows, metric, job.sets)
+    W = np.array([p.W for p in progs])
+    b = _Batch(job.R, job.t, Dl, rows, metric, W, job.sets)
     n_fb = 0
     if method == "support":
         values, flat = _by_support(progs, grasps, b)
@@ -826,7 +829,7 @@ def _solve(job: _Job, grasps):
         values = _by_hull(progs, grasps, b, job.torque_scale)
     else:
         values, n_fb = _by_simplex(progs, grasps, b)
-    W_max = np.abs(np.array([p.W for p in progs])).max(axis=(1, 2))
+    W_max = np.abs(W).max(axis=(1, 2))
     scale = np.maximum(1.0, W_max * np.array([p.b_ub for p in progs]).max(axis=1))
     values = np.where(values <= 1e-9 * scale[:, None, None], 0.0, values)
     return values, n_fb
