@@ -16,8 +16,9 @@ once more, one LP or one projected set at a time, as plain loops that numba comp
   flat-sum check (:func:`thin_normals`' rule, which stands for the numpy path's 3 x 3
   eigendecomposition), the polygon edges, the facet normals of edge pairs scaled by ``1 / h(a)``
   (the polar points) and ``s(d) = 1 / max_j a_j . d / h(a_j)`` per direction, without the
-  ``(G, n_d, J)`` temporaries of the numpy path.  Only the facets of the sum reach the loop over
-  the directions (an edge pair when its normal points out of both edges, the planes): exactly
+  ``(G, n_d, J)`` temporaries of the numpy path.  Only the facets of the sum are built and reach
+  the loop over the directions (an edge pair when its normal points out of both edges, a test
+  that splits into one sign per edge, so that no other pair is evaluated; the planes): exactly
   Qhull's facets on the two-contact map of benchmarks/bench_limit.py (61.1 a set, against the
   132 that :func:`fracgrasp.grasping.engine.support_flops` assumes).  Its loops are laid out for
   LLVM's vectoriser (scratch rows at constant distances, every vectorised loop padded to
@@ -391,11 +392,12 @@ AVX-512 register; a multiple of AVX2's 4)."""
 
 # rows of the polygon stage, per contact (the first nine are what it keeps, compacted)
 _V0, _V1, _V2, _S0, _S1, _S2, _N0, _N1, _N2, _OFF, _HI, _LO, _OK, _IDX = range(14)
-# rows of the edge-pair stage: contact j's kept edges (rows 0-8 as above), then per pair
-_A0, _A1, _A2, _H, _PAIR_OK, _ACC, _TOP = range(14, 21)
+# rows of the edge-pair stage: one side's edges of contact j (turned) and their start points,
+# then per pair of edges the facet normal, its height and the other contacts' part of it
+_B0, _B1, _B2, _T0, _T1, _T2, _A0, _A1, _A2, _H, _ACC, _TOP = range(14, 26)
 # rows of the direction stage
-_D0, _D1, _D2, _BEST = range(21, 25)
-_N_ROWS = 25
+_D0, _D1, _D2, _BEST = range(26, 30)
+_N_ROWS = 30
 
 
 @_jit
@@ -518,8 +520,9 @@ def _polygon(X, edges, n_edges, plane, S, out):  # pragma: no cover - compiled
     ``X`` (V, 3) are the points (the origin first), ``edges[:n_edges]`` the source pyramid's.
     An edge is kept when every point lies on one side of it within the plane (1e-9 of the
     largest distance); its in-plane normal ``nu = v x plane`` is turned to point out.  Writes
-    the kept edges' vectors, start points and normals into rows 0-8 of ``out`` (9, E'),
-    compacted and zero-padded to a multiple of :data:`LANE`, and returns how many it kept."""
+    the kept edges' vectors, start points and normals into rows 0-8 of ``out`` (10, E') and in
+    row 9 the sign ``sigma`` that turned the normal (``nu = sigma v x plane``), compacted and
+    zero-padded to a multiple of :data:`LANE`, and returns how many it kept."""
     V = X.shape[0]
     Ep = _padded(n_edges)
     pl0, pl1, pl2 = plane[0], plane[1], plane[2]
@@ -583,44 +586,63 @@ def _polygon(X, edges, n_edges, plane, S, out):  # pragma: no cover - compiled
         out[6, t] = sgn * S[_N0 * ROW + e]
         out[7, t] = sgn * S[_N1 * ROW + e]
         out[8, t] = sgn * S[_N2 * ROW + e]
+        out[9, t] = sgn
     for t in range(kept, _padded(kept)):
-        for r in range(9):
+        for r in range(10):
             out[r, t] = 0.0
     return kept
 
 
 @_jit
-def _edge_pairs(S, Kp, Pi, p):  # pragma: no cover - compiled
-    """Facet normals of edge ``p`` of contact i (column ``p`` of ``Pi`` (9, E), as :func:`_polygon`
-    writes it) with each of contact j's kept edges (rows 0-8 of ``S``, ``Kp`` of them with the
-    zero padding), vectorised over them: ``a = e_i x e_j`` turned to point out of both edges (a
-    facet when it does; never with a zero edge), and its height ``a . (s_i + s_j)`` over the two
-    edges' start points."""
-    vi0, vi1, vi2 = Pi[0, p], Pi[1, p], Pi[2, p]
-    si0, si1, si2 = Pi[3, p], Pi[4, p], Pi[5, p]
-    ni0, ni1, ni2 = Pi[6, p], Pi[7, p], Pi[8, p]
-    for q in range(Kp):
-        a0 = vi1 * S[_V2 * ROW + q] - vi2 * S[_V1 * ROW + q]
-        a1 = vi2 * S[_V0 * ROW + q] - vi0 * S[_V2 * ROW + q]
-        a2 = vi0 * S[_V1 * ROW + q] - vi1 * S[_V0 * ROW + q]
-        di = a0 * ni0 + a1 * ni1 + a2 * ni2
-        dj = a0 * S[_N0 * ROW + q] + a1 * S[_N1 * ROW + q] + a2 * S[_N2 * ROW + q]
-        neg = (di < 0) & (dj < 0)
-        facet = ((di > 0) & (dj > 0)) | neg
-        sgn = -1.0 if neg else 1.0
-        a0, a1, a2 = a0 * sgn, a1 * sgn, a2 * sgn
+def _one_side(Pj, Kj, normal_i, side, S):  # pragma: no cover - compiled
+    """Copy into rows ``_B0.._T2`` of ``S`` the kept edges of contact j (``Pj`` (10, E), as
+    :func:`_polygon` writes them) on one ``side`` (+1 or -1) of the pair stage, zero-padded to a
+    multiple of :data:`LANE`; returns how many.
+
+    With ``w = e_j . n_i`` (``n_i`` contact i's plane) and ``sigma_j`` the sign that turned the
+    edge's normal out, an edge is on side ``-sigma_j sign(w)`` (none when ``w = 0``) and is
+    stored turned by ``sign(w)`` (see :func:`_set_facets` for why)."""
+    n0, n1, n2 = normal_i[0], normal_i[1], normal_i[2]
+    n = 0
+    for q in range(Kj):
+        w = Pj[0, q] * n0 + Pj[1, q] * n1 + Pj[2, q] * n2
+        turn = 1.0 if w > 0 else -1.0
+        if w == 0.0 or -Pj[9, q] * turn != side:
+            continue
+        S[_B0 * ROW + n], S[_B1 * ROW + n], S[_B2 * ROW + n] = (
+            turn * Pj[0, q],
+            turn * Pj[1, q],
+            turn * Pj[2, q],
+        )
+        S[_T0 * ROW + n], S[_T1 * ROW + n], S[_T2 * ROW + n] = Pj[3, q], Pj[4, q], Pj[5, q]
+        n += 1
+    for q in range(n, _padded(n)):  # the padding: zero edges at the origin (zero normals)
+        S[_B0 * ROW + q], S[_B1 * ROW + q], S[_B2 * ROW + q] = 0.0, 0.0, 0.0
+        S[_T0 * ROW + q], S[_T1 * ROW + q], S[_T2 * ROW + q] = 0.0, 0.0, 0.0
+    return n
+
+
+@_jit
+def _pair_normals(S, Np, e0, e1, e2, s0, s1, s2):  # pragma: no cover - compiled
+    """Facet normals ``a = e_i x e_j`` of one (turned) edge of contact i, ``e`` starting at ``s``,
+    with the ``Np`` edges of rows ``_B0.._T2`` (every one a facet, :func:`_set_facets`), and their
+    heights over the two edges' start points, ``a . (s_i + s_j)``, vectorised over them."""
+    for q in range(Np):
+        b0, b1, b2 = S[_B0 * ROW + q], S[_B1 * ROW + q], S[_B2 * ROW + q]
+        a0 = e1 * b2 - e2 * b1
+        a1 = e2 * b0 - e0 * b2
+        a2 = e0 * b1 - e1 * b0
         S[_A0 * ROW + q], S[_A1 * ROW + q], S[_A2 * ROW + q] = a0, a1, a2
         S[_H * ROW + q] = (
-            a0 * (si0 + S[_S0 * ROW + q])
-            + a1 * (si1 + S[_S1 * ROW + q])
-            + a2 * (si2 + S[_S2 * ROW + q])
+            a0 * (s0 + S[_T0 * ROW + q])
+            + a1 * (s1 + S[_T1 * ROW + q])
+            + a2 * (s2 + S[_T2 * ROW + q])
         )
-        S[_PAIR_OK * ROW + q] = 1.0 if facet else 0.0
 
 
 @_jit
 def _others_height(Pg, i, j, S, Kp):  # pragma: no cover - compiled
-    """Add to the ``Kp`` heights of :func:`_edge_pairs` the other contacts' ``max_k a . p_k``
+    """Add to the ``Kp`` heights of :func:`_pair_normals` the other contacts' ``max_k a . p_k``
     (summed over the contacts in order, then added, as :func:`_max_dot` does), vectorised."""
     n_c, V = Pg.shape[0], Pg.shape[1]
     for q in range(Kp):
@@ -643,19 +665,12 @@ def _others_height(Pg, i, j, S, Kp):  # pragma: no cover - compiled
 
 
 @_jit
-def _keep_facets(S, Kp, F, J):  # pragma: no cover - compiled
-    """Append the facets among the ``Kp`` pairs to ``F`` (4, cap) from column ``J``: the normal
-    ``a`` and its height ``h`` (divided later, facets only: :func:`_to_polar`); the new count.
-    The pairs' indices are compacted first (one store a pair, a conditional count: no branch to
-    mispredict), then the facets' four values gathered."""
-    n = 0
-    for q in range(Kp):
-        S[_IDX * ROW + n] = q
-        n += 1 if S[_PAIR_OK * ROW + q] > 0.0 else 0
-    for t in range(n):
-        q = int(S[_IDX * ROW + t])
-        F[0, J + t], F[1, J + t], F[2, J + t] = S[_A0 * ROW + q], S[_A1 * ROW + q], S[_A2 * ROW + q]
-        F[3, J + t] = S[_H * ROW + q]
+def _append_facets(S, n, F, J):  # pragma: no cover - compiled
+    """Append the ``n`` normals and heights of rows ``_A0.._H`` to ``F`` (4, cap) from column
+    ``J`` (their divisions wait for :func:`_to_polar`); the new count."""
+    for q in range(n):
+        F[0, J + q], F[1, J + q], F[2, J + q] = S[_A0 * ROW + q], S[_A1 * ROW + q], S[_A2 * ROW + q]
+        F[3, J + q] = S[_H * ROW + q]
     return J + n
 
 
@@ -702,10 +717,29 @@ def _max_over_facets(polar, J, S, n):  # pragma: no cover - compiled
 
 @_jit
 def _set_facets(Pg, edges, n_edges, plane, S, bufs):  # pragma: no cover - compiled
-    """The facets of one set whose contacts are planar (normals ``plane`` (n_c, 3)): their polar
+    r"""The facets of one set whose contacts are planar (normals ``plane`` (n_c, 3)): their polar
     points in ``bufs[2]`` (3, cap), zero-padded to a multiple of :data:`LANE`; returns
     ``(J, Jp)``, the facet count and the padded one.  ``bufs = (poly, F, polar, kept)``
-    scratch."""
+    scratch.
+
+    Edge ``e_i`` of contact i's polygon and edge ``e_j`` of contact j's make a facet of the sum
+    when ``a = e_i x e_j``, turned, points out of both edges: ``d_i = a . nu_i`` and
+    ``d_j = a . nu_j`` have one sign (the outward normals ``nu = sigma e x n`` of
+    :func:`_polygon`, ``n`` a contact's unit plane normal).  Expanding the triple products,
+    ``d_i = sigma_i |e_i|^2 (e_j . n_i)`` and ``d_j = -sigma_j |e_j|^2 (e_i . n_j)``, so the
+    test splits into a sign per edge: the pair is a facet exactly when
+    ``sigma_i sign(e_i . n_j) = -sigma_j sign(e_j . n_i)`` (neither dot zero), and turning ``a``
+    by ``sign(d_i) = sigma_i sign(e_j . n_i)`` makes it point out.  Contact j's kept edges are
+    therefore sorted once into the two sides (:func:`_one_side`, each turned by
+    ``sign(e_j . n_i)``), and each edge of contact i meets only the side it makes facets with
+    (turned by ``sigma_i``): every pair evaluated is a facet (about half of the
+    :math:`K_i K_j`), with no per-pair test and no compaction.  In exact arithmetic these are the
+    pairs whose ``d_i``, ``d_j`` agree in sign; in floating point the two tests can differ only
+    where ``e_j . n_i`` or ``e_i . n_j`` is within round-off of zero, an edge parallel to the
+    other contact's plane, whose pair's normal is then that plane's (a degenerate facet, of
+    zero area against the plane's own).  The facets of a pair of contacts come side by side
+    (those of side +1, then of side -1), so their order differs from the pairs' order; the
+    maximum over them does not depend on it."""
     poly, F, polar, kept = bufs
     n_c = Pg.shape[0]
     for m in range(n_c):
@@ -713,15 +747,22 @@ def _set_facets(Pg, edges, n_edges, plane, S, bufs):  # pragma: no cover - compi
     J = 0
     for i in range(n_c):
         for j in range(i + 1, n_c):
-            Kp = _padded(kept[j])
-            for r in range(9):
-                for q in range(Kp):
-                    S[r * ROW + q] = poly[j, r, q]
-            for p in range(kept[i]):
-                _edge_pairs(S, Kp, poly[i], p)
-                if n_c > 2:
-                    _others_height(Pg, i, j, S, Kp)
-                J = _keep_facets(S, Kp, F, J)
+            for side in (1.0, -1.0):
+                n = _one_side(poly[j], kept[j], plane[i], side, S)
+                if n == 0:
+                    continue
+                Np = _padded(n)
+                Pi = poly[i]
+                for p in range(kept[i]):
+                    z = Pi[0, p] * plane[j, 0] + Pi[1, p] * plane[j, 1] + Pi[2, p] * plane[j, 2]
+                    sigma = Pi[9, p]
+                    if z == 0.0 or sigma * (1.0 if z > 0 else -1.0) != side:
+                        continue
+                    e0, e1, e2 = sigma * Pi[0, p], sigma * Pi[1, p], sigma * Pi[2, p]
+                    _pair_normals(S, Np, e0, e1, e2, Pi[3, p], Pi[4, p], Pi[5, p])
+                    if n_c > 2:
+                        _others_height(Pg, i, j, S, Np)
+                    J = _append_facets(S, n, F, J)
         for sign in (1.0, -1.0):  # the polygon's own plane, both sides
             a0, a1, a2 = sign * plane[i, 0], sign * plane[i, 1], sign * plane[i, 2]
             F[0, J], F[1, J], F[2, J] = a0, a1, a2
@@ -735,7 +776,7 @@ def _scratch(n_c, E):  # pragma: no cover - compiled
     """Scratch of :func:`_set_facets` for ``n_c`` contacts of ``E`` pyramid edges at most."""
     Ep = _padded(E)
     cap = n_c * (n_c - 1) // 2 * E * Ep + 2 * n_c + LANE
-    poly = np.zeros((n_c, 9, Ep))
+    poly = np.zeros((n_c, 10, Ep))
     return poly, np.empty((4, cap)), np.empty((3, cap)), np.empty(n_c, dtype=np.int64)
 
 
