@@ -1,14 +1,26 @@
-"""force_programs: the programs of many grasps at once equal force_program's, one by one."""
+"""force_programs and program_stack: the programs of many grasps at once equal force_program's,
+one by one; the grasp's cached elliptic flag."""
 
 from __future__ import annotations
+
+from dataclasses import replace
 
 import numpy as np
 import pytest
 from grasp_factories import crs_world_jacobian
+from scipy.spatial.transform import Rotation
 
 import fracgrasp as fg
-from fracgrasp.grasping.grasp import Contact, Grasp, antipodal_grasp, grasp_matrices, grasp_matrix
-from fracgrasp.grasping.quality import force_program, force_programs
+from fracgrasp.grasping.ellipse_bounds import has_elliptic
+from fracgrasp.grasping.grasp import (
+    Contact,
+    Grasp,
+    antipodal_grasp,
+    grasp_matrices,
+    grasp_matrix,
+    pyramid_keys,
+)
+from fracgrasp.grasping.quality import force_program, force_programs, program_stack
 
 TOMATO = fg.AnisotropicFriction(0.1749, 0.0272, 0.3322)
 
@@ -111,3 +123,83 @@ def test_grasp_matrices_equal_grasp_matrix_one_by_one():
     g, G = point[1], grasp_matrices(point[:2])[1]
     c = g.contacts[1]
     np.testing.assert_allclose(G[3:, 3:6] @ [0, 0, 1.0], np.cross(c.position, c.normal), atol=1e-16)
+
+
+def _one_shape_grasps() -> list:
+    """Grasps whose programs have one shape (two contacts, 15 sides, a normal limit each) but
+    come in several groups of equal pyramids, interleaved, and alone: Tomato (different limit
+    values), frictionless, elliptic, one Steel-like grasp of its own."""
+    rng = np.random.default_rng(11)
+    frictions = [TOMATO, 0.0, fg.EllipticFriction(0.4, 0.2), TOMATO, 0.35]
+    out = []
+    for k in range(13):
+        friction = frictions[k % 4] if k < 12 else frictions[4]
+        out.append(
+            antipodal_grasp(
+                0.004 + 0.02 * rng.random(),
+                friction,
+                roll_rad=rng.uniform(0, 2 * np.pi),
+                center=rng.normal(0, 0.01, 3),
+                axis=rng.normal(size=3),
+                max_normal_force=rng.uniform(2, 12, 2),
+            )
+        )
+    return out
+
+
+@pytest.mark.parametrize("kind", ["groups", "budget", "actuators"])
+def test_program_stack_entries_equal_force_program_one_by_one(kind):
+    """Entry g of every stacked array is grasp g's program: W to round-off of |W| (and bitwise
+    force_programs' W, the same products), the rest exactly; the grasp matrices too."""
+    grasps = _one_shape_grasps()
+    if kind == "budget":  # a total-force row after the normal rows
+        grasps = [g.with_limits(max_total_normal_force=9.0 + i) for i, g in enumerate(grasps)]
+    elif kind == "actuators":  # each grasp's own rows: no group
+        grasps = [
+            g.with_limits(jacobian=crs_world_jacobian(), actuator_limits=[2.0]) for g in grasps[:4]
+        ]
+    stack = program_stack(grasps)
+    progs = force_programs(grasps)
+    n = len(grasps)
+    assert stack.W.shape[0] == stack.b_ub.shape[0] == n and stack.bounded
+    for g, (grasp, prog) in enumerate(zip(grasps, progs, strict=True)):
+        ref = force_program(grasp)
+        np.testing.assert_allclose(
+            stack.W[g], ref.W, rtol=0, atol=1e-15 * max(1.0, np.abs(ref.W).max())
+        )
+        np.testing.assert_array_equal(stack.W[g], prog.W)
+        for name in ("normal", "A_ub", "b_ub"):
+            np.testing.assert_array_equal(getattr(stack, name)[g], getattr(ref, name), name)
+        np.testing.assert_allclose(stack.G[g], grasp_matrix(grasp), rtol=0, atol=1e-16)
+    assert stack.keys == pyramid_keys(grasps)
+    idx = [3, 0, n - 1]
+    part = stack.take(idx)
+    np.testing.assert_array_equal(part.W, stack.W[idx])
+    np.testing.assert_array_equal(part.b_ub, stack.b_ub[idx])
+    assert part.keys == [stack.keys[g] for g in idx]
+
+
+def test_program_stack_refuses_programs_of_two_shapes():
+    grasps = [antipodal_grasp(0.01, TOMATO, max_normal_force=5.0, n_sides=s) for s in (15, 15, 7)]
+    with pytest.raises(ValueError, match="same contacts count, sides and kinds of limits"):
+        program_stack(grasps)
+    with pytest.raises(ValueError, match="same contacts count"):  # a budget beside none
+        program_stack([grasps[0], grasps[1].with_limits(max_total_normal_force=8.0)])
+
+
+def test_the_elliptic_flag_says_whether_a_contact_has_elliptic_friction():
+    """Grasp.elliptic (set when the grasp is made) against the contacts' friction models, on
+    grasps that have an elliptic contact, two, or none, and through moved/with_limits/replace."""
+    ell = fg.EllipticFriction(0.5, 0.3, 0.4)
+    plain = antipodal_grasp(0.01, TOMATO, max_normal_force=5.0)
+    both = antipodal_grasp(0.01, ell, max_normal_force=5.0)
+    one = Grasp((plain.contacts[0], both.contacts[1]), max_normal_force=5.0)
+    rot = Rotation.from_rotvec([0.3, -0.2, 1.0]).as_matrix()
+    grasps = [plain, both, one, one.moved(rot, [0.01, 0, 0]), plain.with_limits(n_sides=8)]
+    grasps.append(replace(plain, contacts=(plain.contacts[1], both.contacts[0])))
+    expected = [False, True, True, True, False, True]
+    assert [g.elliptic for g in grasps] == expected
+    assert [has_elliptic(g) for g in grasps] == expected
+    assert expected == [
+        any(isinstance(c.friction, fg.EllipticFriction) for c in g.contacts) for g in grasps
+    ]

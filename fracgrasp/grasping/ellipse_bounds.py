@@ -48,8 +48,9 @@ def ellipse_gap_bound(n_sides: int) -> float:
 
 
 def has_elliptic(grasp) -> bool:
-    """True when any contact of ``grasp`` has :class:`fracgrasp.EllipticFriction`."""
-    return any(isinstance(c.friction, EllipticFriction) for c in grasp.contacts)
+    """True when any contact of ``grasp`` has :class:`fracgrasp.EllipticFriction` (the flag
+    :attr:`fracgrasp.Grasp.elliptic`, set when the grasp is made)."""
+    return grasp.elliptic
 
 
 def certifiable(grasp) -> bool:

@@ -34,6 +34,7 @@ path), with the same answers.
 
 from __future__ import annotations
 
+import operator
 from dataclasses import dataclass
 from functools import partial
 
@@ -41,9 +42,9 @@ import numpy as np
 
 from . import kernels, simplex
 from .edge_structure import SPAN_TOL, SupportEdges, support_edges
-from .ellipse_bounds import certifiable, ellipse_bounds, has_elliptic
-from .grasp import Grasp, grasp_matrices, pyramid_keys
-from .quality import force_programs, task_rows
+from .ellipse_bounds import certifiable, ellipse_bounds
+from .grasp import Grasp, pyramid_keys
+from .quality import ProgramStack, program_stack, task_rows
 from .simplex import simplex_reach
 from .wrench_space import (
     Polytope,
@@ -347,25 +348,37 @@ class BatchWrenches:
     gap: np.ndarray | None = None
 
 
-def _normal_limits_only(prog) -> bool:
-    """True when the only limits are one normal-force row per contact (the L∞ force set)."""
-    n_c = prog.normal.shape[0]
-    return prog.A_ub.shape[0] == n_c and np.array_equal(prog.A_ub, prog.normal)
+def _normal_limits_only(programs: ProgramStack) -> bool:
+    """True when every grasp's only limits are one normal-force row per contact (the L∞ force
+    set): then ``b_ub`` holds the grasps' ``max_normal_force``."""
+    A, normal = programs.A_ub, programs.normal
+    return A.shape == normal.shape and np.array_equal(A, normal)
 
 
-def _blocks(prog) -> list[np.ndarray]:
-    """Column indices of each contact's generators (the columns its normal row sums)."""
-    return [np.nonzero(row)[0] for row in prog.normal]
+def _blocks(normal) -> list[np.ndarray]:
+    """Column indices of each contact's generators (the columns its ``normal`` row sums)."""
+    return [np.nonzero(row)[0] for row in normal]
+
+
+def _unbroadcast(x: np.ndarray) -> np.ndarray:
+    """``x`` with each broadcast axis (stride 0) cut to length 1: what a product computes once
+    for all its copies (the directions every placement shares, the azimuths every grasp has)."""
+    return x[tuple(slice(0, 1) if step == 0 else slice(None) for step in x.strides)]
 
 
 def _placed_directions(R, t, D, rows, metric):
     """Directions pulled back into each grasp's frame, per placement: ``(G, N, n_t, r)`` and, for
     three rows, the grasp-frame translation ``t_c = R^T t`` that fixes the projected set."""
-    # R^T d for each direction d, as the rows d^T R (one stacked matmul, no transposed copy)
+    # R^T d for each direction d, as the rows d^T R (one stacked matmul, no transposed copy), on
+    # the operands before broadcasting: a ring map's 20 azimuths, not its 10^4 placements
+    shape = D.shape[:-1] + (len(rows),)
+    R, t, D = _unbroadcast(R), _unbroadcast(t), _unbroadcast(D)
     if len(rows) == 6:
         m_rel = D[..., 3:] - _cross(t[:, :, None, :], D[..., :3])
-        return np.concatenate([D[..., :3] @ R, m_rel @ R], axis=-1) * metric
-    return (D[..., 3:] if rows[0] == 3 else D[..., :3]) @ R * metric
+        out = np.concatenate(np.broadcast_arrays(D[..., :3] @ R, m_rel @ R), axis=-1) * metric
+    else:
+        out = (D[..., 3:] if rows[0] == 3 else D[..., :3]) @ R * metric
+    return np.broadcast_to(out, shape)
 
 
 def _row_matrices(X, gidx, t_c, rows, metric):
@@ -374,8 +387,12 @@ def _row_matrices(X, gidx, t_c, rows, metric):
     if len(rows) == 6 or rows[0] != 3:
         return X[gidx][:, rows] * metric[None, :, None]
     # moments about the placement: m + t_c x f, row by row (no (S, m, 3) temporaries), from one
-    # broadcast grasp when the sets share it (a sphere's random placements)
-    W = X[gidx[:1]] if np.all(gidx == gidx[0]) else X[gidx]
+    # broadcast grasp when the sets share it (a sphere's random placements), from X itself when
+    # each grasp is one set (a ring map's)
+    if np.all(gidx == gidx[0]):
+        W = X[gidx[:1]]
+    else:
+        W = X if np.array_equal(gidx, np.arange(len(X))) else X[gidx]
     f, t = W[:, :3], t_c[:, :, None]
     out = np.empty((len(gidx), 3, X.shape[2]))
     for a, (u, v) in enumerate(((1, 2), (2, 0), (0, 1))):
@@ -392,39 +409,52 @@ def _set_keys(t_c, rows, gidx):
 
     ``(keys, inverse, first)`` as ``np.unique(key, axis=0, return_index=True,
     return_inverse=True)`` gives them (sorted rows, the first placement of each), by one
-    stable lexicographic sort of the rows (np.unique's row view costs 3x as much)."""
-    if len(rows) == 3 and rows[0] == 3:
-        key = np.column_stack([gidx, np.round(t_c, 12)])
-    else:
-        key = gidx[:, None].astype(float)
-    order = np.lexsort(key.T[::-1])  # column 0 first
-    ranked = key[order]
-    new = np.ones(len(ranked), dtype=bool)
-    np.any(ranked[1:] != ranked[:-1], axis=1, out=new[1:])
-    inverse = np.empty(len(ranked), dtype=int)
-    inverse[order] = np.cumsum(new) - 1
-    return ranked[new], inverse, order[new]
+    stable lexicographic sort of the rows (np.unique's row view costs 3x as much).  Where the
+    grasp alone picks the set (force rows, or one ``t_c`` for every placement, as a ring map's
+    rotations about O), the runs of ``gidx`` are the sets: it is non-decreasing
+    (:func:`_placement` flattens the placements grasp by grasp)."""
+    moments = len(rows) == 3 and rows[0] == 3
+    tc = np.round(t_c, 12) if moments else t_c
+    if moments and not np.all(tc == tc[:1]):
+        key = np.column_stack([gidx, tc])
+        order = np.lexsort(key.T[::-1])  # column 0 first
+        ranked = key[order]
+        new = np.ones(len(ranked), dtype=bool)
+        np.any(ranked[1:] != ranked[:-1], axis=1, out=new[1:])
+        inverse = np.empty(len(ranked), dtype=int)
+        inverse[order] = np.cumsum(new) - 1
+        return ranked[new], inverse, order[new]
+    new = np.ones(len(gidx), dtype=bool)
+    np.not_equal(gidx[1:], gidx[:-1], out=new[1:])
+    first = np.flatnonzero(new)
+    keys = np.column_stack([gidx[first], tc[first]]) if moments else gidx[first, None] * 1.0
+    return keys, np.cumsum(new) - 1, first
 
 
 def _placement(R, t):
     """``(gidx, t_c)``: each placement's grasp and its translation in the grasp's frame
     ``t_c = R^T t`` (the row ``t^T R``), placements flattened grasp by grasp."""
     G, N = R.shape[:2]
-    return np.repeat(np.arange(G), N), (t[:, :, None, :] @ R).reshape(-1, 3)
+    gidx = np.repeat(np.arange(G), N)
+    if not np.any(t):  # rotations about O (a ring map's azimuths): R^T 0 = 0, no products
+        return gidx, np.zeros((G * N, 3))
+    t_c = _unbroadcast(t)[:, :, None, :] @ _unbroadcast(R)
+    return gidx, np.broadcast_to(t_c, (G, N, 1, 3)).reshape(-1, 3)
 
 
 @dataclass(frozen=True, eq=False)
 class _Batch:
     """The placements of a batch and their directions in the prescribed rows: ``R (G, N, 3, 3)``,
     ``t (G, N, 3)``, ``Dl (G, N, n_t, r)`` (:func:`_placed_directions`), ``rows`` and their
-    ``metric``; and its grasps' primitive wrenches ``W (G, 6, m)``, which every method reads."""
+    ``metric``; and its grasps' force programs as arrays over the grasps (primitive wrenches
+    ``W (G, 6, m)``, limits, pyramid keys), which every method reads."""
 
     R: np.ndarray
     t: np.ndarray
     Dl: np.ndarray
     rows: list
     metric: np.ndarray
-    W: np.ndarray  # (G, 6, m): each grasp's primitive wrenches (its ForceProgram's W), stacked once
+    programs: ProgramStack
     known_sets: tuple | None = None  # (gidx, t_c, keys, inverse, first), when the caller has them
 
     @property
@@ -437,25 +467,25 @@ class _Batch:
 
     def take(self, idx) -> _Batch:
         """The placements of grasps ``idx`` only."""
-        return _Batch(self.R[idx], self.t[idx], self.Dl[idx], self.rows, self.metric, self.W[idx])
+        R, t, Dl, programs = self.R[idx], self.t[idx], self.Dl[idx], self.programs.take(idx)
+        return _Batch(R, t, Dl, self.rows, self.metric, programs)
 
 
-def _by_support(progs, grasps, b: _Batch):
-    Dl, rows, metric = b.Dl, b.rows, b.metric
-    keys = pyramid_keys(grasps)
+def _by_support(grasps, b: _Batch):
+    Dl, rows, metric, programs = b.Dl, b.rows, b.metric, b.programs
+    keys = programs.keys
     if len(set(keys)) > 1:  # different pyramids may have different edges: one batch per kind
         values = np.empty(Dl.shape[:3])
         flat = np.zeros(Dl.shape[:3], dtype=bool)
         for key in dict.fromkeys(keys):
             idx = [g for g, k in enumerate(keys) if k == key]
-            sub = [progs[g] for g in idx], [grasps[g] for g in idx], b.take(idx)
-            values[idx], flat[idx] = _by_support(*sub)
+            values[idx], flat[idx] = _by_support([grasps[g] for g in idx], b.take(idx))
         return values, flat
     G, N, n_t, r = Dl.shape
     gidx, t_c, uniq, inv, first = b.sets
-    Wset = _row_matrices(b.W, gidx[first], t_c[first], rows, metric)
-    fmax = np.array([g.max_normal_force for g in grasps])[gidx[first]]
-    blocks = _blocks(progs[0])
+    Wset = _row_matrices(programs.W, gidx[first], t_c[first], rows, metric)
+    fmax = programs.b_ub[gidx[first]]  # normal limits only: the grasps' max_normal_force
+    blocks = _blocks(programs.normal[0])
     points = [
         np.swapaxes(Wset[:, :, b], 1, 2) * fmax[:, i, None, None] for i, b in enumerate(blocks)
     ]
@@ -463,9 +493,14 @@ def _by_support(progs, grasps, b: _Batch):
     if (data := _EDGES.get(ekey)) is None:
         if len(_EDGES) > 4096:  # bounded: a long session plans many maps
             _EDGES.clear()
-        data = _EDGES[ekey] = support_edges([progs[0].W[:, b] for b in blocks])
+        data = _EDGES[ekey] = support_edges([programs.W[0][:, b] for b in blocks])
     counts = np.bincount(inv, minlength=len(uniq))
     K = int(counts.max())
+    if np.all(counts == K) and np.all(inv[1:] >= inv[:-1]):
+        # each set's placements come together, as many for every set (a ring map's azimuths of
+        # each grasp): the directions are already in their sets' slots
+        s = support_reach(points, Dl.reshape(len(uniq), K * n_t, r), data).reshape(-1, n_t)
+        return s.reshape(G, N, n_t), np.isnan(s).reshape(G, N, n_t)
     dirs = np.zeros((len(uniq), K * n_t, r))
     slot = np.zeros(G * N, dtype=int)
     order = np.argsort(inv, kind="stable")
@@ -478,7 +513,7 @@ def _by_support(progs, grasps, b: _Batch):
     return out.reshape(G, N, n_t), np.isnan(out).reshape(G, N, n_t)
 
 
-def _by_simplex(progs, grasps, batch: _Batch, mask=None):
+def _by_simplex(batch: _Batch, mask=None):
     """The batched simplex on the rows of :func:`fracgrasp.grasping.quality.task_rows`.
 
     ``W_r alpha = s d`` becomes ``(P W_r) alpha = s (P d)``, ``P = S^-1 U^T`` from the SVD of the
@@ -490,8 +525,8 @@ def _by_simplex(progs, grasps, batch: _Batch, mask=None):
     G, N, n_t, r = Dl.shape
     gidx, t_c, _, inv, first = batch.sets
     at = (gidx[first], t_c[first], rows, metric)
-    Wc = _row_matrices(batch.W, *at)  # (S, r, m)
-    P, U, _ = task_rows(_row_matrices(grasp_matrices(grasps), *at))
+    Wc = _row_matrices(batch.programs.W, *at)  # (S, r, m)
+    P, U, _ = task_rows(_row_matrices(batch.programs.G, *at))
     E = P @ Wc  # (S, K, m): independent rows of unit scale
     lp = np.repeat(np.arange(G * N), n_t)
     d = Dl.reshape(-1, r)
@@ -506,8 +541,7 @@ def _by_simplex(progs, grasps, batch: _Batch, mask=None):
     inside = np.linalg.norm(d[sel] - inside, axis=1) <= SPAN_TOL
     sel, sets, e = sel[inside], sets[inside], e[inside]
     e_norm = np.linalg.norm(e, axis=1)
-    A = np.array([p.A_ub for p in progs])
-    b = np.array([p.b_ub for p in progs])
+    A, b = batch.programs.A_ub, batch.programs.b_ub
     if bool(np.all(A == A[0])) and bool(np.all(b == b[0])):
         A, b = A[0], b[0]  # one set of limits: broadcast, not copied per LP
     else:
@@ -536,7 +570,7 @@ def _distinct_lps(E, limits, d, sets, n_t):
     return simplex_reach(E, A, b, d, index=sets)
 
 
-def _by_hull(progs, grasps, b: _Batch, torque_scale):
+def _by_hull(grasps, b: _Batch, torque_scale):
     """One Qhull per distinct projected set (the pre-engine fast path, kept for two contacts)."""
     Dl, rows, metric = b.Dl, b.rows, b.metric
     G, N, n_t, r = Dl.shape
@@ -550,8 +584,8 @@ def _by_hull(progs, grasps, b: _Batch, torque_scale):
             )
         return out.reshape(G, N, n_t)
     gidx, t_c, uniq, inv, first = b.sets
-    blocks = _blocks(progs[0])
-    Wsets = _row_matrices(b.W, gidx[first], t_c[first], rows, metric)
+    blocks = _blocks(b.programs.normal[0])
+    Wsets = _row_matrices(b.programs.W, gidx[first], t_c[first], rows, metric)
     for u in range(len(uniq)):
         idx = np.nonzero(inv == u)[0]
         Wset = Wsets[u]
@@ -579,7 +613,7 @@ for a constant in [5.7, 9.7) compiled, [0.89, 5.7) numpy, and each constant is t
 middle of its interval (the 2-core machine at load ~13-16)."""
 
 
-def _support_pays(progs, sets, rows, n_t) -> bool:
+def _support_pays(programs: ProgramStack, sets, rows, n_t) -> bool:
     """True when the support functions of the point contacts' planar sets should cost less than
     one simplex per LP, by their flop counts (:func:`support_flops`, :func:`simplex_flops`).
 
@@ -589,10 +623,10 @@ def _support_pays(progs, sets, rows, n_t) -> bool:
     with three directions each (one set per placement) go to the simplex beyond three contacts
     on the compiled path, beyond two on the numpy path."""
     n_sets, n_lp = len(sets[2]), len(sets[0])  # distinct projected sets, placements
-    blocks = [len(b) for b in _blocks(progs[0])]
+    blocks = [len(b) for b in _blocks(programs.normal[0])]
     set_flops, dir_flops = support_flops(blocks)
     support = n_sets * set_flops + n_lp * n_t * dir_flops
-    p, m = progs[0].A_ub.shape
+    p, m = programs.A_ub.shape[1:]
     cost = SIMPLEX_FLOP_COST["compiled" if kernels.enabled() else "numpy"]
     return support <= cost * n_lp * n_t * simplex_flops(len(rows), p, m)
 
@@ -752,25 +786,17 @@ def max_wrench_batch(
     grasps, R, t, D, metric6 = _inputs(
         grasps, rotations, translations, directions, rows, torque_scale
     )
-    progs = force_programs(grasps)
-    # grasps that share their pyramids share W's shape and the limit rows too (force_programs):
-    # the checks below look at one program of each such group
-    distinct = list({(id(p.A_ub), id(p.normal)): p for p in progs}.values())
-    shapes = {(p.W.shape, p.A_ub.shape, p.limit_names and len(p.limit_names)) for p in distinct}
-    if len(shapes) != 1:
-        raise ValueError(
-            "grasps of one batch need the same contacts count, sides and kinds of limits"
-        )
-    if not all(p.bounded for p in distinct):
+    programs = program_stack(grasps, pyramid_keys(grasps))  # raises for programs of two shapes
+    if not programs.bounded:
         raise ValueError(
             "every grasp needs a normal-force or total-force limit (else w* is unbounded)"
         )
-    normal_only = all(_normal_limits_only(p) for p in distinct)
+    normal_only = _normal_limits_only(programs)
     gidx, t_c = _placement(R, t)
     sets = (gidx, t_c, *_set_keys(t_c, rows, gidx))
     if method == "auto":  # soft fingers: 3-D sets, the simplex (benchmarks/bench_soft_map.py)
         if len(rows) == 3 and normal_only and not any(g.soft for g in grasps):
-            method = "support" if _support_pays(progs, sets, rows, D.shape[2]) else "simplex"
+            method = "support" if _support_pays(programs, sets, rows, D.shape[2]) else "simplex"
         elif len(rows) == 6 and normal_only and grasps[0].n_contacts == 2:
             method = "hull"
         else:
@@ -779,10 +805,9 @@ def max_wrench_batch(
         raise ValueError(f"method {method!r} needs per-contact normal limits only; use 'simplex'")
     if method == "support" and len(rows) != 3:
         raise ValueError("method 'support' needs three prescribed rows ('moment' or 'force')")
-    built = {id(g): p for g, p in zip(grasps, progs, strict=True)}
-    job = _Job(R, t, D, rows, metric6, method, torque_scale, built, sets)
+    job = _Job(R, t, D, rows, metric6, method, torque_scale, (grasps, programs), sets)
     solve = partial(_solve, job)  # grasps -> values
-    if (elliptic := any(has_elliptic(g) for g in grasps)) and all(map(certifiable, grasps)):
+    if (elliptic := any(g.elliptic for g in grasps)) and all(map(certifiable, grasps)):
         inner, _, gap, n_fb = ellipse_bounds(solve, grasps, ellipse_tol)
         return BatchWrenches(inner, method + "+ellipse-bounds", n_fb, gap)
     values, n_fb = solve(grasps)  # elliptic soft fingers: the inner polytope, no certificate
@@ -800,7 +825,7 @@ class _Job:
     metric6: np.ndarray
     method: str
     torque_scale: float
-    programs: dict  # id(grasp) -> its ForceProgram, for the batch's own grasps (built once)
+    programs: tuple  # (the batch's own grasps, their ProgramStack), built once
     sets: tuple  # the placements' projected sets (_Batch.sets)
 
 
@@ -810,27 +835,25 @@ def _solve(job: _Job, grasps):
     refined pyramids): the placements and their sets (``job.sets``) are the batch's."""
     if len(grasps) != job.R.shape[0]:
         raise ValueError(f"_solve takes the batch's {job.R.shape[0]} grasps, got {len(grasps)}")
-    # other grasps than the batch's own (ellipse_bounds' refined pyramids): built together
-    missing = [g for g in grasps if id(g) not in job.programs]
-    made = dict(zip(map(id, missing), force_programs(missing), strict=True))
-    progs = [job.programs.get(id(g)) or made[id(g)] for g in grasps]
+    own, programs = job.programs
+    if not all(map(operator.is_, grasps, own)):  # ellipse_bounds' outer and refined pyramids
+        programs = program_stack(grasps)
     rows, metric6, method = job.rows, job.metric6, job.method
     metric = metric6[rows]
     Dl = _placed_directions(job.R, job.t, job.D, rows, metric if len(rows) == 3 else metric6)
-    W = np.array([p.W for p in progs])
-    b = _Batch(job.R, job.t, Dl, rows, metric, W, job.sets)
+    b = _Batch(job.R, job.t, Dl, rows, metric, programs, job.sets)
     n_fb = 0
     if method == "support":
-        values, flat = _by_support(progs, grasps, b)
+        values, flat = _by_support(grasps, b)
         if flat.any():  # a flat projected set: those placements go through the simplex
-            redo, n_fb = _by_simplex(progs, grasps, b, mask=flat)
+            redo, n_fb = _by_simplex(b, mask=flat)
             values = np.where(flat, redo, values)
     elif method == "hull":
-        values = _by_hull(progs, grasps, b, job.torque_scale)
+        values = _by_hull(grasps, b, job.torque_scale)
     else:
-        values, n_fb = _by_simplex(progs, grasps, b)
-    W_max = np.abs(W).max(axis=(1, 2))
-    scale = np.maximum(1.0, W_max * np.array([p.b_ub for p in progs]).max(axis=1))
+        values, n_fb = _by_simplex(b)
+    W_max = np.abs(programs.W).max(axis=(1, 2))
+    scale = np.maximum(1.0, W_max * programs.b_ub.max(axis=1))
     values = np.where(values <= 1e-9 * scale[:, None, None], 0.0, values)
     return values, n_fb
 

@@ -287,6 +287,7 @@ class Grasp:
     _pyramids: tuple = field(init=False, repr=False)
     _generators: tuple = field(init=False, repr=False)  # pyramids' generators, read per batch
     _soft: bool = field(init=False, repr=False)
+    _elliptic: bool = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         contacts = tuple(self.contacts)
@@ -339,6 +340,8 @@ class Grasp:
         object.__setattr__(self, "_pyramids", pyrs)
         object.__setattr__(self, "_generators", tuple(p[0] for p in pyrs))
         object.__setattr__(self, "_soft", any(c.soft for c in contacts))
+        elliptic = any(isinstance(c.friction, EllipticFriction) for c in contacts)
+        object.__setattr__(self, "_elliptic", elliptic)
 
     def _checked_actuator_limits(self) -> np.ndarray:
         """``actuator_limits`` as ``(n_a, 2)`` pairs ``[lower <= 0 <= upper]`` (needs the jacobian)."""
@@ -371,6 +374,12 @@ class Grasp:
     def soft(self) -> bool:
         """True when some contact is a soft finger (``G`` then has 4 columns for it)."""
         return self._soft
+
+    @property
+    def elliptic(self) -> bool:
+        """True when some contact has :class:`fracgrasp.EllipticFriction` (its pyramid is the
+        inscribed polygon: :func:`fracgrasp.grasping.ellipse_bounds.has_elliptic`)."""
+        return self._elliptic
 
     @property
     def contact_widths(self) -> tuple:

@@ -65,11 +65,13 @@ __all__ = [
     "ForceProgram",
     "GraspQuality",
     "MaxWrench",
+    "ProgramStack",
     "contact_forces",
     "force_program",
     "force_programs",
     "grasp_quality",
     "max_wrench",
+    "program_stack",
     "task_equality",
     "task_rows",
     "unit_direction",
@@ -185,33 +187,52 @@ def force_programs(grasps) -> list[ForceProgram]:
     (True, ('f_n,1 <= 5 N', 'f_n,2 <= 5 N'))
     """
     grasps = list(grasps)
+    groups, singles = _groups(grasps, pyramid_keys(grasps))
     out: list = [None] * len(grasps)
-    groups: dict = {}  # equal pyramids and the same kinds of limits -> grasps
-    for g, (grasp, key) in enumerate(zip(grasps, pyramid_keys(grasps), strict=True)):
-        if grasp.soft or grasp.actuator_limits is not None:
-            out[g] = force_program(grasp)
-        else:
-            limits = (grasp.max_normal_force is not None, grasp.max_total_normal_force is not None)
-            groups.setdefault((key, limits), []).append(g)
-    for idx in groups.values():
-        if len(idx) == 1:
-            out[idx[0]] = force_program(grasps[idx[0]])
-            continue
+    for g in singles:
+        out[g] = force_program(grasps[g])
+    for idx in groups:
         for g, prog in zip(idx, _group_programs([grasps[g] for g in idx]), strict=True):
             out[g] = prog
     return out
 
 
+def _groups(grasps: list, keys) -> tuple[list, list]:
+    """``(groups, singles)``: index lists of two or more point-contact grasps without actuator
+    limits that share their pyramids and kinds of limits (one stacked product each), and the
+    indices of the other grasps (one :func:`force_program` each)."""
+    singles: list = []
+    groups: dict = {}
+    for g, (grasp, key) in enumerate(zip(grasps, keys, strict=True)):
+        if grasp.soft or grasp.actuator_limits is not None:
+            singles.append(g)
+        else:
+            limits = (grasp.max_normal_force is not None, grasp.max_total_normal_force is not None)
+            groups.setdefault((key, limits), []).append(g)
+    singles.extend(idx[0] for idx in groups.values() if len(idx) == 1)
+    return [idx for idx in groups.values() if len(idx) > 1], sorted(singles)
+
+
+def _group_wrenches(G: np.ndarray, pyramids) -> np.ndarray:
+    """Primitive wrenches ``(k, 6, m)`` of ``k`` point-contact grasps with equal ``pyramids`` from
+    their grasp matrices ``G`` (k, 6, 3 n): one product per contact, the grasps' rows stacked
+    (``(6 k, 3) @ (3, n_s)``, not ``k`` small ones)."""
+    k = G.shape[0]
+    return np.concatenate(
+        [
+            (G[:, :, 3 * i : 3 * i + 3].reshape(6 * k, 3) @ g.T).reshape(k, 6, -1)
+            for i, g in enumerate(pyramids)
+        ],
+        axis=-1,
+    )
+
+
 def _group_programs(grasps: list) -> list[ForceProgram]:
     """:func:`force_program` of point-contact grasps with equal pyramids and kinds of limits."""
     first = grasps[0]
-    pyramids = first.pyramids
-    G = grasp_matrices(grasps)  # (k, 6, 3 n): point contacts, three columns each
-    W = np.concatenate([G[:, :, 3 * i : 3 * i + 3] @ g.T for i, g in enumerate(pyramids)], axis=-1)
-    template = force_program(first)  # the group's shared coordinates and limit rows
+    W = _group_wrenches(grasp_matrices(grasps), first.pyramids)
+    template = _shared_rows(first)  # the group's shared coordinates and limit rows
     to_local, normal, A_ub = template.to_local, template.normal, template.A_ub
-    for arr in (to_local, normal, A_ub):
-        arr.setflags(write=False)
     names: dict = {}  # limit values -> their names (a map's grasps share a few)
     progs = []
     for grasp, w in zip(grasps, W, strict=True):
@@ -227,6 +248,115 @@ def _group_programs(grasps: list) -> list[ForceProgram]:
         b_ub, limit_names = found
         progs.append(ForceProgram(w, to_local, normal, A_ub, b_ub, limit_names, template.pyramid))
     return progs
+
+
+def _shared_rows(grasp: Grasp) -> ForceProgram:
+    """:func:`force_program` of a group's first grasp, its coordinates and limit rows read-only
+    (every program of the group shares them)."""
+    template = force_program(grasp)
+    for arr in (template.to_local, template.normal, template.A_ub):
+        arr.setflags(write=False)
+    return template
+
+
+def _group_limits(grasps: list) -> np.ndarray:
+    """``b_ub`` ``(k, p)`` of grasps with the same kinds of limits and no actuator rows: the
+    normal-force limits, then the total (the rows of :func:`force_program`)."""
+    cols = []
+    if grasps[0].max_normal_force is not None:
+        cols.append(np.array([g.max_normal_force for g in grasps]))
+    if grasps[0].max_total_normal_force is not None:
+        cols.append(np.array([[g.max_total_normal_force] for g in grasps]))
+    return np.concatenate(cols, axis=1) if cols else np.zeros((len(grasps), 0))
+
+
+@dataclass(frozen=True, eq=False)
+class ProgramStack:
+    r"""The force programs of ``k`` grasps of one shape, stacked as arrays over the grasps.
+
+    What a batch of eq. (15) reads of its grasps' programs (:func:`program_stack`): entry ``g``
+    of each array is :func:`force_program` of grasp ``g`` (``W`` to round-off, the rest
+    exactly), without a :class:`ForceProgram` per grasp.
+
+    Attributes
+    ----------
+    W : ndarray (k, 6, m)
+        Primitive wrenches at O.
+    G : ndarray (k, 6, w)
+        Grasp matrices (:func:`fracgrasp.grasping.grasp.grasp_matrices`).
+    normal : ndarray (k, n_c, m)
+        :math:`\alpha \mapsto f_n` per contact.
+    A_ub, b_ub : ndarray (k, p, m), (k, p)
+        The limits :math:`A_{ub}\, \alpha \le b_{ub}` of each grasp.
+    keys : list of tuple
+        :func:`fracgrasp.grasping.grasp.pyramid_keys` of the grasps.
+    """
+
+    W: np.ndarray
+    G: np.ndarray
+    normal: np.ndarray
+    A_ub: np.ndarray
+    b_ub: np.ndarray
+    keys: list
+
+    @property
+    def bounded(self) -> bool:
+        """True when some limit bounds the forces (:attr:`ForceProgram.bounded`, every grasp)."""
+        return self.A_ub.shape[1] > 0
+
+    def take(self, idx) -> ProgramStack:
+        """The programs of grasps ``idx`` only."""
+        W, G, normal, A_ub, b_ub = (
+            x[idx] for x in (self.W, self.G, self.normal, self.A_ub, self.b_ub)
+        )
+        return ProgramStack(W, G, normal, A_ub, b_ub, [self.keys[g] for g in idx])
+
+
+def program_stack(grasps, keys=None) -> ProgramStack:
+    """The force programs of grasps of one shape as arrays over the grasps (:class:`ProgramStack`).
+
+    Built as :func:`force_programs` builds them (one stacked product per group of equal pyramids
+    and kinds of limits, :func:`force_program` for the others), so each entry equals that
+    function's program.  ``keys``: the grasps' :func:`fracgrasp.grasping.grasp.pyramid_keys`,
+    when the caller has them.
+
+    Raises
+    ------
+    ValueError
+        When the grasps' programs differ in shape (contacts count, sides, kinds of limits).
+
+    Examples
+    --------
+    >>> from fracgrasp.grasping.grasp import antipodal_grasp
+    >>> gs = [antipodal_grasp(r, 0.3, n_sides=6, max_normal_force=f) for r, f in ((0.01, 5), (0.02, 8))]
+    >>> stack = program_stack(gs)
+    >>> stack.W.shape, stack.b_ub.tolist()
+    ((2, 6, 12), [[5.0, 5.0], [8.0, 8.0]])
+    >>> bool(np.allclose(stack.W[1], force_program(gs[1]).W, rtol=0, atol=1e-15))
+    True
+    """
+    grasps = list(grasps)
+    keys = pyramid_keys(grasps) if keys is None else list(keys)
+    groups, singles = _groups(grasps, keys)
+    own = {g: force_program(grasps[g]) for g in singles}
+    shared = [_shared_rows(grasps[idx[0]]) for idx in groups]
+    shapes = {(p.W.shape, p.normal.shape, p.A_ub.shape) for p in [*own.values(), *shared]}
+    if len(shapes) != 1:
+        raise ValueError(
+            "grasps of one batch need the same contacts count, sides and kinds of limits"
+        )
+    one = next(iter(own.values())) if own else shared[0]
+    k, (p, m) = len(grasps), one.A_ub.shape
+    W, A_ub = np.empty((k, 6, m)), np.empty((k, p, m))
+    normal, b_ub = np.empty((k,) + one.normal.shape), np.empty((k, p))
+    G = grasp_matrices(grasps)
+    for g, prog in own.items():
+        W[g], normal[g], A_ub[g], b_ub[g] = prog.W, prog.normal, prog.A_ub, prog.b_ub
+    for idx, prog in zip(groups, shared, strict=True):
+        W[idx] = _group_wrenches(G[idx], grasps[idx[0]].pyramids)
+        normal[idx], A_ub[idx] = prog.normal, prog.A_ub
+        b_ub[idx] = _group_limits([grasps[g] for g in idx])
+    return ProgramStack(W, G, normal, A_ub, b_ub, keys)
 
 
 def _limit_names(grasp: Grasp) -> tuple:
