@@ -12,13 +12,16 @@ sees 500 distinct projected sets with 60 directions each.
   facets (132 per set here), 6 flops per facet and direction.
 * ``executed`` -- what :func:`fracgrasp.grasping.kernels.planar_reach` runs, counted per set
   from :func:`fracgrasp.grasping.kernels.planar_facets` (the same code): its edge loops padded
-  to :data:`~fracgrasp.grasping.kernels.LANE`, ``K_i x pad(K_j)`` pairs of the edges each
-  polygon keeps, the facets padded to LANE against the directions padded to LANE.
+  to :data:`~fracgrasp.grasping.kernels.LANE`; per pair of contacts and side of the facet test,
+  contact j's kept edges sorted and contact i's tested (5 flops an edge), and the edge pairs
+  that meet there, contact i's against contact j's padded to LANE (17 flops a pair for its
+  normal and height, plus the other contacts' maxima); the facets' divisions, padded; and the
+  facets padded to LANE against the directions padded to LANE.
 * ``necessary`` -- the same algorithm on the non-redundant objects only: every pyramid edge
-  tested once (the polygon is not known before), ``K_i K_j`` pairs of kept edges, and per
-  direction 6 flops for each facet of the sum that Qhull finds (no padding).  The kernel's
-  facets are checked to be Qhull's, set by set (an edge pair is evaluated per direction only
-  when it is a facet; tests/test_planar_facets.py).
+  tested once (the polygon is not known before), each kept edge's side of the facet test once,
+  the facets' pairs only (every pair the kernel evaluates is one), and per direction 6 flops
+  for each facet of the sum that Qhull finds (no padding).  The kernel's facets are checked to
+  be Qhull's, set by set (tests/test_planar_facets.py, and in each run here).
 
 **The flop rate** is one core's, measured in each round of this run: the best of three numpy
 matmuls of two ``--matmul``-square float64 matrices (``2 n^3`` flops).  The limit of a count is
@@ -174,25 +177,28 @@ def flop_counts(points, data, n_dirs: int, n_wrench: int):
     model = (set_flops * n_sets + dir_flops * n_wrench) / n_wrench
     P, edges, n_edges = engine.planar_kernel_inputs(points, data)
     # compiled with numba; without it the same functions run as Python (slower, same counts)
-    kept, facets, _ = kernels.planar_facets(P, edges, n_edges, SPAN_TOL)
+    kept, facets, _, met = kernels.planar_facets(P, edges, n_edges, SPAN_TOL)
     V = P.shape[2]
     n_c = len(points)
-    others = V * (n_c - 2)  # the other contacts' points, per pair (0 for two contacts)
+    pair_flops = 17 + 5 * V * (n_c - 2)  # a = e_i x e_j (9), a . (s_i + s_j) (8), the others' max
     planes = sum(2 * 5 * (n_c - 1) * V for _ in range(n_c))
+    pairs_ij = [(i, j) for i in range(n_c) for j in range(i + 1, n_c)]
     executed = necessary = 0.0
     for g in range(n_sets):
+        k = kept[g]
         for exe, pad in ((True, _pad), (False, lambda n: n)):
-            edge_fl = sum(pad(int(e)) * (12 + 6 * V) for e in n_edges)
-            pairs = sum(
-                int(kept[g, i]) * pad(int(kept[g, j]))
-                for i in range(n_c)
-                for j in range(i + 1, n_c)
-            )
-            flops = edge_fl + pairs * (28 + 5 * others) + planes
+            flops = sum(pad(int(e)) * (12 + 6 * V) for e in n_edges) + planes
+            for q, (i, j) in enumerate(pairs_ij):
+                sides = met[g, q]
+                if exe:  # each side's pass: contact j's edges sorted, contact i's tested
+                    flops += sum(5 * (k[j] + (k[i] if n_j > 0 else 0)) for _, n_j in sides)
+                else:  # each edge's side once
+                    flops += 5 * (k[i] + k[j])
+                flops += sum(int(n_i) * pad(int(n_j)) for n_i, n_j in sides) * pair_flops
             if exe:
-                executed += flops + 6 * _pad(int(facets[g])) * _pad(n_dirs)
+                executed += flops + 3 * _pad(int(facets[g])) + 6 * _pad(int(facets[g])) * _pad(n_dirs)
             else:
-                necessary += flops
+                necessary += flops + 3 * int(facets[g])
     qhull = qhull_facets(points)
     necessary += 6 * float(np.sum(qhull)) * n_dirs
     return model, executed / n_wrench, necessary / n_wrench, facets, qhull

@@ -160,6 +160,11 @@ def test_pruned_evaluation_equals_the_full_one(monkeypatch, case):
     np.testing.assert_allclose(slow[0], full, rtol=1e-12, atol=atol)
 
 
+def _pairs(n_c):
+    """The pairs of contacts ``(i, j)``, ``i < j``, in the kernel's order."""
+    return [(i, j) for i in range(n_c) for j in range(i + 1, n_c)]
+
+
 def _qhull_facets(sets):
     """Facet normals scaled by their offsets (``a / h``) of the sum, coplanar triangles merged."""
     total = np.zeros((1, 3))
@@ -182,9 +187,13 @@ def test_only_the_facets_of_the_sum_are_evaluated(case):
     sets, edges = _perturbed_sets(case)
     assert kernels.enabled() or pytest.skip("FRACGRASP_NUMBA=0")
     P, pad, n_edges = _kernel_inputs(sets, edges)
-    kept, count, points = kernels.planar_facets(P, pad, n_edges, SPAN_TOL)
+    kept, count, points, met = kernels.planar_facets(P, pad, n_edges, SPAN_TOL)
     ref = _qhull_facets(sets)
     assert count[0] == len(ref)
+    # every edge pair evaluated is a facet: the pairs met on the sides, and both sides of each
+    # contact's plane, are all the facets
+    assert np.sum(met[0, ..., 0] * met[0, ..., 1]) + 2 * len(sets) == count[0]
+    assert np.all(np.sum(met[0, ..., 1], axis=1) <= [kept[0, j] for _, j in _pairs(len(sets))])
     got = points[0, :, : count[0]].T
     for p in ref:  # each of Qhull's facets once in the kernel's
         assert np.sum(np.all(np.isclose(got, p, rtol=1e-9, atol=1e-12), axis=1)) == 1

@@ -63,7 +63,8 @@ numba: Any = None
 """The numba module once :func:`enabled` or :func:`warm` has loaded it; None before, or without it."""
 
 _INSTALLED = importlib.util.find_spec("numba") is not None  # the optional dependency ``fast``
-_TO_COMPILE: list[str] = []  # names of the functions below that numba compiles (:func:`_jit`)
+_TO_COMPILE: dict[str, bool] = {}  # functions below that numba compiles -> with its reference
+# counting (:func:`_jit`) or without (:func:`_jit_views`)
 _LOCK = threading.Lock()
 
 ENV_SWITCH = "FRACGRASP_NUMBA"
@@ -96,8 +97,8 @@ def _load() -> bool:
                 _INSTALLED = False
                 return False
             space = globals()
-            for name in _TO_COMPILE:  # all rebound before any compiles: calls see dispatchers
-                space[name] = nb.njit(cache=True, nogil=True)(space[name])
+            for name, nrt in _TO_COMPILE.items():  # all rebound before any compiles
+                space[name] = nb.njit(cache=True, nogil=True, _nrt=nrt)(space[name])
             numba = nb
     return True
 
@@ -130,7 +131,17 @@ def _jit(fn):
     """Mark ``fn`` for ``numba.njit(cache=True, nogil=True)`` (done by :func:`_load`); until then,
     or without numba, it is the plain function (slow, used by no caller: the engine checks
     :func:`enabled` first)."""
-    _TO_COMPILE.append(fn.__name__)
+    _TO_COMPILE[fn.__name__] = True
+    return fn
+
+
+def _jit_views(fn):
+    """:func:`_jit` without numba's reference counting (``_nrt=False``), for a loop that only
+    reads and writes arrays its caller owns: it allocates no array and returns none (numbers
+    only), so none of its views can outlive their base.  numba otherwise counts every view
+    (each ``Pg[m]``, ``poly[j]``, every array passed on) with atomic increments and decrements,
+    about a tenth of :func:`planar_reach`'s time on the two-contact map."""
+    _TO_COMPILE[fn.__name__] = False
     return fn
 
 
@@ -394,22 +405,24 @@ AVX-512 register; a multiple of AVX2's 4)."""
 _V0, _V1, _V2, _S0, _S1, _S2, _N0, _N1, _N2, _OFF, _HI, _LO, _OK, _IDX = range(14)
 # rows of the edge-pair stage: one side's edges of contact j (turned) and their start points,
 # then per pair of edges the facet normal, its height and the other contacts' part of it
-_B0, _B1, _B2, _T0, _T1, _T2, _A0, _A1, _A2, _H, _ACC, _TOP = range(14, 26)
+# and the indices of contact i's edges on side +1 and on side -1
+_B0, _B1, _B2, _T0, _T1, _T2, _A0, _A1, _A2, _H, _ACC, _TOP, _SP, _SM = range(14, 28)
 # rows of the direction stage
-_D0, _D1, _D2, _BEST = range(26, 30)
-_N_ROWS = 30
+_D0, _D1, _D2, _BEST = range(28, 32)
+_N_ROWS = 32
 
 
-@_jit
+@_jit_views
 def _padded(n):  # pragma: no cover - compiled
     """``n`` rounded up to a multiple of :data:`LANE`."""
     return (n + LANE - 1) // LANE * LANE
 
 
-@_jit
+@_jit_views
 def _thin_one(X, tol):  # pragma: no cover - compiled
-    """``(n0, n1, n2, planar, length)`` of one point set ``X`` (V, 3): see :func:`thin_normals`;
-    ``length`` is ``|x_a x x_b|`` of the normal's two points (0 when the set is on a line)."""
+    """``(n0, n1, n2, planar, length, scale, longest)`` of one point set ``X`` (V, 3): see
+    :func:`thin_normals`; ``length`` is ``|x_a x x_b|`` of the normal's two points (0 when the
+    set is on a line), ``scale`` the largest ``|x_c|`` and ``longest`` the largest ``|x|^2``."""
     V = X.shape[0]
     scale, a, best = 0.0, 0, -1.0
     for k in range(V):
@@ -445,7 +458,7 @@ def _thin_one(X, tol):  # pragma: no cover - compiled
     resid = 0.0
     for k in range(V):
         resid = max(resid, abs(n0 * X[k, 0] + n1 * X[k, 1] + n2 * X[k, 2]))
-    return n0, n1, n2, resid <= tol * max(scale, 1e-300), cross
+    return n0, n1, n2, resid <= tol * max(scale, 1e-300), cross, scale, best
 
 
 @_jit
@@ -468,16 +481,17 @@ def thin_normals(X, tol):  # pragma: no cover - compiled
     normals = np.zeros((G, 3))
     planar = np.zeros(G, dtype=np.bool_)
     for g in range(G):
-        n0, n1, n2, planar[g], _ = _thin_one(X[g], tol)
+        n0, n1, n2, planar[g] = _thin_one(X[g], tol)[:4]
         normals[g, 0], normals[g, 1], normals[g, 2] = n0, n1, n2
     return normals, planar
 
 
-@_jit
-def _surely_solid(Pg, plane, cross, tol):  # pragma: no cover - compiled
+@_jit_views
+def _surely_solid(Pg, plane, cross, tol, scale, big):  # pragma: no cover - compiled
     """True when the union of the contacts' points ``Pg`` (n_c, V, 3) is 3-D by more than
     :func:`_thin_one`'s tolerance for *every* normal, so that its flat-sum check, whatever normal
-    it picks, finds the set not planar (False: undecided, run the check).
+    it picks, finds the set not planar (False: undecided, run the check).  ``scale`` and ``big``
+    are the largest ``|x_c|`` and ``|x|^2`` of all the points (:func:`_thin_one`'s, per contact).
 
     Contact 0's normal ``plane`` is ``(x_a x x_b) / cross``; with any point ``y`` of the others,
     ``|det(x_a, x_b, y)| = cross |plane . y|``, and for every unit ``n`` whose plane holds all
@@ -487,33 +501,33 @@ def _surely_solid(Pg, plane, cross, tol):  # pragma: no cover - compiled
     if cross <= 0.0:
         return False
     n_c, V = Pg.shape[0], Pg.shape[1]
-    scale, big, off = 0.0, 0.0, 0.0
-    for m in range(n_c):
+    off = 0.0
+    for m in range(1, n_c):
         for k in range(V):
-            x0, x1, x2 = Pg[m, k, 0], Pg[m, k, 1], Pg[m, k, 2]
-            scale = max(scale, max(abs(x0), max(abs(x1), abs(x2))))
-            big = max(big, x0 * x0 + x1 * x1 + x2 * x2)
-            if m > 0:
-                off = max(off, abs(plane[0] * x0 + plane[1] * x1 + plane[2] * x2))
+            off = max(
+                off, abs(plane[0] * Pg[m, k, 0] + plane[1] * Pg[m, k, 1] + plane[2] * Pg[m, k, 2])
+            )
     return cross * off > 6.0 * tol * scale * big
 
 
-@_jit
-def _max_dot(Pg, a, skip_a, skip_b):  # pragma: no cover - compiled
-    """``sum_m max_k a . Pg[m, k]`` over the contacts ``m`` other than ``skip_a``, ``skip_b``
-    (``Pg`` (n_c, V, 3), vertex 0 the origin, so each term is at least 0)."""
-    h = 0.0
+@_jit_views
+def _plane_heights(Pg, i, n0, n1, n2):  # pragma: no cover - compiled
+    """The heights ``h(n) = sum_m max_k n . Pg[m, k]`` and ``h(-n)`` over the contacts ``m`` other
+    than ``i`` (``Pg`` (n_c, V, 3), vertex 0 the origin, so each term is at least 0), in one
+    pass: ``max_k (-n) . x = -min_k n . x`` exactly, negation being exact."""
+    h_plus, h_minus = 0.0, 0.0
     for m in range(Pg.shape[0]):
-        if m == skip_a or m == skip_b:
+        if m == i:
             continue
-        top = -np.inf
+        top, low = -np.inf, np.inf
         for k in range(Pg.shape[1]):
-            top = max(top, a[0] * Pg[m, k, 0] + a[1] * Pg[m, k, 1] + a[2] * Pg[m, k, 2])
-        h = h + top
-    return h
+            v = n0 * Pg[m, k, 0] + n1 * Pg[m, k, 1] + n2 * Pg[m, k, 2]
+            top, low = max(top, v), min(low, v)
+        h_plus, h_minus = h_plus + top, h_minus - low
+    return h_plus, h_minus
 
 
-@_jit
+@_jit_views
 def _polygon(X, edges, n_edges, plane, S, out):  # pragma: no cover - compiled
     """Edges of one contact's planar image polygon (``_polygon_edges`` of the engine).
 
@@ -593,7 +607,7 @@ def _polygon(X, edges, n_edges, plane, S, out):  # pragma: no cover - compiled
     return kept
 
 
-@_jit
+@_jit_views
 def _one_side(Pj, Kj, normal_i, side, S):  # pragma: no cover - compiled
     """Copy into rows ``_B0.._T2`` of ``S`` the kept edges of contact j (``Pj`` (10, E), as
     :func:`_polygon` writes them) on one ``side`` (+1 or -1) of the pair stage, zero-padded to a
@@ -601,28 +615,40 @@ def _one_side(Pj, Kj, normal_i, side, S):  # pragma: no cover - compiled
 
     With ``w = e_j . n_i`` (``n_i`` contact i's plane) and ``sigma_j`` the sign that turned the
     edge's normal out, an edge is on side ``-sigma_j sign(w)`` (none when ``w = 0``) and is
-    stored turned by ``sign(w)`` (see :func:`_set_facets` for why)."""
+    stored turned by ``sign(w)`` (see :func:`_set_facets` for why).  Branch-free: every edge is
+    written at the next free column, which only an edge on the side takes."""
     n0, n1, n2 = normal_i[0], normal_i[1], normal_i[2]
     n = 0
     for q in range(Kj):
         w = Pj[0, q] * n0 + Pj[1, q] * n1 + Pj[2, q] * n2
         turn = 1.0 if w > 0 else -1.0
-        if w == 0.0 or -Pj[9, q] * turn != side:
-            continue
-        S[_B0 * ROW + n], S[_B1 * ROW + n], S[_B2 * ROW + n] = (
-            turn * Pj[0, q],
-            turn * Pj[1, q],
-            turn * Pj[2, q],
-        )
+        S[_B0 * ROW + n], S[_B1 * ROW + n] = turn * Pj[0, q], turn * Pj[1, q]
+        S[_B2 * ROW + n] = turn * Pj[2, q]
         S[_T0 * ROW + n], S[_T1 * ROW + n], S[_T2 * ROW + n] = Pj[3, q], Pj[4, q], Pj[5, q]
-        n += 1
+        n += 1 if (w != 0.0) & (-Pj[9, q] * turn == side) else 0
     for q in range(n, _padded(n)):  # the padding: zero edges at the origin (zero normals)
         S[_B0 * ROW + q], S[_B1 * ROW + q], S[_B2 * ROW + q] = 0.0, 0.0, 0.0
         S[_T0 * ROW + q], S[_T1 * ROW + q], S[_T2 * ROW + q] = 0.0, 0.0, 0.0
     return n
 
 
-@_jit
+@_jit_views
+def _sides_of(Pi, Ki, normal_j, S):  # pragma: no cover - compiled
+    """The indices of contact i's ``Ki`` kept edges (``Pi`` (10, E)) on side +1 (row ``_SP`` of
+    ``S``) and on side -1 (row ``_SM``): side ``sigma_i sign(e_i . n_j)``, none when the dot is
+    zero (:func:`_set_facets`); returns both counts.  Branch-free, as :func:`_one_side`."""
+    n0, n1, n2 = normal_j[0], normal_j[1], normal_j[2]
+    n_plus, n_minus = 0, 0
+    for p in range(Ki):
+        z = Pi[0, p] * n0 + Pi[1, p] * n1 + Pi[2, p] * n2
+        side = Pi[9, p] * (1.0 if z > 0 else -1.0)
+        S[_SP * ROW + n_plus], S[_SM * ROW + n_minus] = p, p
+        n_plus += 1 if (z != 0.0) & (side > 0) else 0
+        n_minus += 1 if (z != 0.0) & (side < 0) else 0
+    return n_plus, n_minus
+
+
+@_jit_views
 def _pair_normals(S, Np, e0, e1, e2, s0, s1, s2):  # pragma: no cover - compiled
     """Facet normals ``a = e_i x e_j`` of one (turned) edge of contact i, ``e`` starting at ``s``,
     with the ``Np`` edges of rows ``_B0.._T2`` (every one a facet, :func:`_set_facets`), and their
@@ -640,10 +666,10 @@ def _pair_normals(S, Np, e0, e1, e2, s0, s1, s2):  # pragma: no cover - compiled
         )
 
 
-@_jit
+@_jit_views
 def _others_height(Pg, i, j, S, Kp):  # pragma: no cover - compiled
     """Add to the ``Kp`` heights of :func:`_pair_normals` the other contacts' ``max_k a . p_k``
-    (summed over the contacts in order, then added, as :func:`_max_dot` does), vectorised."""
+    (summed over the contacts in order, then added, as :func:`_plane_heights` does), vectorised."""
     n_c, V = Pg.shape[0], Pg.shape[1]
     for q in range(Kp):
         S[_ACC * ROW + q] = 0.0
@@ -664,17 +690,19 @@ def _others_height(Pg, i, j, S, Kp):  # pragma: no cover - compiled
         S[_H * ROW + q] = S[_H * ROW + q] + S[_ACC * ROW + q]
 
 
-@_jit
-def _append_facets(S, n, F, J):  # pragma: no cover - compiled
+@_jit_views
+def _append_facets(S, n, Np, F, J):  # pragma: no cover - compiled
     """Append the ``n`` normals and heights of rows ``_A0.._H`` to ``F`` (4, cap) from column
-    ``J`` (their divisions wait for :func:`_to_polar`); the new count."""
-    for q in range(n):
+    ``J`` (their divisions wait for :func:`_to_polar`); the new count.  All ``Np`` columns (``n``
+    padded) are copied, a loop of fixed length: the padding beyond ``J + n`` is overwritten by
+    the next facets, or by :func:`_to_polar`'s."""
+    for q in range(Np):
         F[0, J + q], F[1, J + q], F[2, J + q] = S[_A0 * ROW + q], S[_A1 * ROW + q], S[_A2 * ROW + q]
         F[3, J + q] = S[_H * ROW + q]
     return J + n
 
 
-@_jit
+@_jit_views
 def _to_polar(F, J, polar):  # pragma: no cover - compiled
     """``polar[:, k] = a_k / max(h_k, 1e-300)`` for the ``J`` facets of ``F`` (4, cap) and the
     padding up to a multiple of :data:`LANE` (the zero normal at height 1: the zero polar point,
@@ -691,7 +719,7 @@ def _to_polar(F, J, polar):  # pragma: no cover - compiled
     return Jp
 
 
-@_jit
+@_jit_views
 def _max_over_facets(polar, J, S, n):  # pragma: no cover - compiled
     """``best[u] = max(best[u], max_k polar[:, k] . d_u)`` for the ``n`` directions in rows
     ``_D0.._D2`` of ``S`` (``n`` a multiple of :data:`LANE`): four facets at a time (``J`` a
@@ -715,12 +743,13 @@ def _max_over_facets(polar, J, S, n):  # pragma: no cover - compiled
             S[_BEST * ROW + u] = v
 
 
-@_jit
+@_jit_views
 def _set_facets(Pg, edges, n_edges, plane, S, bufs):  # pragma: no cover - compiled
     r"""The facets of one set whose contacts are planar (normals ``plane`` (n_c, 3)): their polar
     points in ``bufs[2]`` (3, cap), zero-padded to a multiple of :data:`LANE`; returns
-    ``(J, Jp)``, the facet count and the padded one.  ``bufs = (poly, F, polar, kept)``
-    scratch.
+    ``(J, Jp)``, the facet count and the padded one.  ``bufs = (poly, F, polar, kept, sides)``
+    scratch; ``sides[k, t]`` is, for the ``k``-th pair of contacts and side ``t`` (+1, -1), how
+    many of contact i's and of contact j's edges met there (for counting: ``planar_facets``).
 
     Edge ``e_i`` of contact i's polygon and edge ``e_j`` of contact j's make a facet of the sum
     when ``a = e_i x e_j``, turned, points out of both edges: ``d_i = a . nu_i`` and
@@ -740,34 +769,35 @@ def _set_facets(Pg, edges, n_edges, plane, S, bufs):  # pragma: no cover - compi
     zero area against the plane's own).  The facets of a pair of contacts come side by side
     (those of side +1, then of side -1), so their order differs from the pairs' order; the
     maximum over them does not depend on it."""
-    poly, F, polar, kept = bufs
+    poly, F, polar, kept, sides = bufs
     n_c = Pg.shape[0]
     for m in range(n_c):
         kept[m] = _polygon(Pg[m], edges[m], n_edges[m], plane[m], S, poly[m])
     J = 0
+    pair = 0
     for i in range(n_c):
+        Pi = poly[i]
         for j in range(i + 1, n_c):
-            for side in (1.0, -1.0):
+            n_plus, n_minus = _sides_of(Pi, kept[i], plane[j], S)
+            for t, side in enumerate((1.0, -1.0)):
+                n_i = n_plus if side > 0 else n_minus
                 n = _one_side(poly[j], kept[j], plane[i], side, S)
-                if n == 0:
-                    continue
+                sides[pair, t, 0], sides[pair, t, 1] = n_i, n
                 Np = _padded(n)
-                Pi = poly[i]
-                for p in range(kept[i]):
-                    z = Pi[0, p] * plane[j, 0] + Pi[1, p] * plane[j, 1] + Pi[2, p] * plane[j, 2]
+                for u in range(n_i if n > 0 else 0):
+                    p = int(S[(_SP if side > 0 else _SM) * ROW + u])
                     sigma = Pi[9, p]
-                    if z == 0.0 or sigma * (1.0 if z > 0 else -1.0) != side:
-                        continue
                     e0, e1, e2 = sigma * Pi[0, p], sigma * Pi[1, p], sigma * Pi[2, p]
                     _pair_normals(S, Np, e0, e1, e2, Pi[3, p], Pi[4, p], Pi[5, p])
                     if n_c > 2:
                         _others_height(Pg, i, j, S, Np)
-                    J = _append_facets(S, n, F, J)
-        for sign in (1.0, -1.0):  # the polygon's own plane, both sides
-            a0, a1, a2 = sign * plane[i, 0], sign * plane[i, 1], sign * plane[i, 2]
-            F[0, J], F[1, J], F[2, J] = a0, a1, a2
-            F[3, J] = _max_dot(Pg, F[:3, J], i, i)
-            J += 1
+                    J = _append_facets(S, n, Np, F, J)
+            pair += 1
+        n0, n1, n2 = plane[i, 0], plane[i, 1], plane[i, 2]  # the polygon's own plane, both sides
+        h_plus, h_minus = _plane_heights(Pg, i, n0, n1, n2)
+        F[0, J], F[1, J], F[2, J], F[3, J] = n0, n1, n2, h_plus
+        F[0, J + 1], F[1, J + 1], F[2, J + 1], F[3, J + 1] = -n0, -n1, -n2, h_minus
+        J += 2
     return J, _to_polar(F, J, polar)
 
 
@@ -777,7 +807,8 @@ def _scratch(n_c, E):  # pragma: no cover - compiled
     Ep = _padded(E)
     cap = n_c * (n_c - 1) // 2 * E * Ep + 2 * n_c + LANE
     poly = np.zeros((n_c, 10, Ep))
-    return poly, np.empty((4, cap)), np.empty((3, cap)), np.empty(n_c, dtype=np.int64)
+    sides = np.zeros((max(n_c * (n_c - 1) // 2, 1), 2, 2), dtype=np.int64)
+    return poly, np.empty((4, cap)), np.empty((3, cap)), np.empty(n_c, dtype=np.int64), sides
 
 
 @_jit
@@ -829,16 +860,17 @@ def planar_reach(P, edges, n_edges, D, tol):  # pragma: no cover - compiled
     for g in range(G):
         Pg = P[g]
         all_planar = True
-        cross0 = 0.0
+        cross0, scale, big = 0.0, 0.0, 0.0
         for m in range(n_c):
-            n0, n1, n2, flat_m, cross = _thin_one(Pg[m], tol)
+            n0, n1, n2, flat_m, cross, scale_m, big_m = _thin_one(Pg[m], tol)
             plane[m, 0], plane[m, 1], plane[m, 2] = n0, n1, n2
             all_planar = all_planar and flat_m
             cross0 = cross if m == 0 else cross0
+            scale, big = max(scale, scale_m), max(big, big_m)
         if not all_planar:
             continue
         planar[g] = True
-        if not _surely_solid(Pg, plane[0], cross0, tol):
+        if not _surely_solid(Pg, plane[0], cross0, tol, scale, big):
             if _thin_one(Pg.reshape((n_c * V, 3)), tol)[3]:
                 continue  # a flat sum: NaN, the caller decides
         Jp = _set_facets(Pg, edges, n_edges, plane, S, bufs)[1]
@@ -863,8 +895,11 @@ def planar_reach(P, edges, n_edges, D, tol):  # pragma: no cover - compiled
 def planar_facets(P, edges, n_edges, tol):  # pragma: no cover - compiled
     """What :func:`planar_reach` evaluates per set, for counting and tests: per set, the edges
     each polygon keeps ``(G, n_c)`` and the facets of the sum ``(G,)`` (edge pairs and planes;
-    -1 for a set that is not planar or flat), and the polar points ``a / h(a)`` of every facet
-    ``(G, 3, cap)`` (zero beyond the count)."""
+    -1 for a set that is not planar or flat), the polar points ``a / h(a)`` of every facet
+    ``(G, 3, cap)`` (zero beyond the count), and per pair of contacts ``(i, j)`` (in the order
+    ``(0, 1), (0, 2), .., (1, 2), ..``) and side (+1, -1) of :func:`_set_facets` how many edges
+    of contact i and of contact j met there ``(G, n_pairs, 2, 2)``: the edge pairs evaluated
+    are ``sum sides[..., 0] * sides[..., 1]``, every one a facet."""
     G, n_c, V, _ = P.shape
     E = edges.shape[1]
     if E > ROW:
@@ -875,12 +910,13 @@ def planar_facets(P, edges, n_edges, tol):  # pragma: no cover - compiled
     kept = np.zeros((G, n_c), dtype=np.int64)
     count = np.full(G, -1, dtype=np.int64)
     points = np.zeros((G, 3, cap))
+    met = np.zeros((G,) + bufs[4].shape, dtype=np.int64)
     plane = np.empty((n_c, 3))
     for g in range(G):
         Pg = P[g]
         all_planar = True
         for m in range(n_c):
-            n0, n1, n2, flat_m, _ = _thin_one(Pg[m], tol)
+            n0, n1, n2, flat_m = _thin_one(Pg[m], tol)[:4]
             plane[m, 0], plane[m, 1], plane[m, 2] = n0, n1, n2
             all_planar = all_planar and flat_m
         if not all_planar or _thin_one(Pg.reshape((n_c * V, 3)), tol)[3]:
@@ -889,4 +925,5 @@ def planar_facets(P, edges, n_edges, tol):  # pragma: no cover - compiled
         count[g] = J
         kept[g] = bufs[3]
         points[g, :, :J] = bufs[2][:, :J]
-    return kept, count, points
+        met[g] = bufs[4]
+    return kept, count, points, met
