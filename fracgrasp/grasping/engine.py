@@ -395,6 +395,8 @@ def _row_matrices(X, gidx, t_c, rows, metric):
         W = X if np.array_equal(gidx, np.arange(len(X))) else X[gidx]
     f, t = W[:, :3], t_c[:, :, None]
     out = np.empty((len(gidx), 3, X.shape[2]))
+    if not np.any(t_c):  # placements turned about O: the moments at O themselves
+        return np.multiply(W[:, 3:], metric[:, None], out=out)
     for a, (u, v) in enumerate(((1, 2), (2, 0), (0, 1))):
         row = out[:, a]
         np.multiply(t[:, u], f[:, v], out=row)

@@ -262,9 +262,9 @@ def _shared_rows(grasp: Grasp) -> ForceProgram:
 def _group_limits(grasps: list) -> np.ndarray:
     """``b_ub`` ``(k, p)`` of grasps with the same kinds of limits and no actuator rows: the
     normal-force limits, then the total (the rows of :func:`force_program`)."""
-    cols = []
+    cols, k = [], len(grasps)
     if grasps[0].max_normal_force is not None:
-        cols.append(np.array([g.max_normal_force for g in grasps]))
+        cols.append(np.concatenate([g.max_normal_force for g in grasps]).reshape(k, -1))
     if grasps[0].max_total_normal_force is not None:
         cols.append(np.array([[g.max_total_normal_force] for g in grasps]))
     return np.concatenate(cols, axis=1) if cols else np.zeros((len(grasps), 0))
