@@ -811,6 +811,43 @@ def _scratch(n_c, E):  # pragma: no cover - compiled
     return poly, np.empty((4, cap)), np.empty((3, cap)), np.empty(n_c, dtype=np.int64), sides
 
 
+@_jit_views
+def _reach_one(Pg, edges, n_edges, Dg, tol, S, bufs, plane, s_g):  # pragma: no cover - compiled
+    """:func:`planar_reach` of one set: ``s_g`` filled, and whether its contacts are planar."""
+    n_c, V = Pg.shape[0], Pg.shape[1]
+    n_d = Dg.shape[0]
+    polar = bufs[2]
+    all_planar = True
+    cross0, scale, big = 0.0, 0.0, 0.0
+    for m in range(n_c):
+        n0, n1, n2, flat_m, cross, scale_m, big_m = _thin_one(Pg[m], tol)
+        plane[m, 0], plane[m, 1], plane[m, 2] = n0, n1, n2
+        all_planar = all_planar and flat_m
+        cross0 = cross if m == 0 else cross0
+        scale, big = max(scale, scale_m), max(big, big_m)
+    if not all_planar:
+        return False
+    if not _surely_solid(Pg, plane[0], cross0, tol, scale, big):
+        if _thin_one(Pg.reshape((n_c * V, 3)), tol)[3]:
+            return True  # a flat sum: NaN, the caller decides
+    Jp = _set_facets(Pg, edges, n_edges, plane, S, bufs)[1]
+    for u0 in range(0, n_d, ROW):
+        n = min(ROW, n_d - u0)
+        for u in range(n):
+            S[_D0 * ROW + u] = Dg[u0 + u, 0]
+            S[_D1 * ROW + u] = Dg[u0 + u, 1]
+            S[_D2 * ROW + u] = Dg[u0 + u, 2]
+        for u in range(n, _padded(n)):
+            S[_D0 * ROW + u], S[_D1 * ROW + u], S[_D2 * ROW + u] = 0.0, 0.0, 0.0
+        for u in range(_padded(n)):
+            S[_BEST * ROW + u] = 0.0
+        _max_over_facets(polar, Jp, S, _padded(n))
+        for u in range(n):
+            best = S[_BEST * ROW + u]
+            s_g[u0 + u] = 1.0 / best if best > 0 else np.inf
+    return True
+
+
 @_jit
 def planar_reach(P, edges, n_edges, D, tol):  # pragma: no cover - compiled
     """``s(d)`` of sums of planar polygons ``conv{0, P[g, m, 1:]}`` for every direction, fused:
@@ -855,39 +892,9 @@ def planar_reach(P, edges, n_edges, D, tol):  # pragma: no cover - compiled
     planar = np.zeros(G, dtype=np.bool_)
     S = np.zeros(_N_ROWS * ROW)
     bufs = _scratch(n_c, E)
-    polar = bufs[2]
     plane = np.empty((n_c, 3))
-    for g in range(G):
-        Pg = P[g]
-        all_planar = True
-        cross0, scale, big = 0.0, 0.0, 0.0
-        for m in range(n_c):
-            n0, n1, n2, flat_m, cross, scale_m, big_m = _thin_one(Pg[m], tol)
-            plane[m, 0], plane[m, 1], plane[m, 2] = n0, n1, n2
-            all_planar = all_planar and flat_m
-            cross0 = cross if m == 0 else cross0
-            scale, big = max(scale, scale_m), max(big, big_m)
-        if not all_planar:
-            continue
-        planar[g] = True
-        if not _surely_solid(Pg, plane[0], cross0, tol, scale, big):
-            if _thin_one(Pg.reshape((n_c * V, 3)), tol)[3]:
-                continue  # a flat sum: NaN, the caller decides
-        Jp = _set_facets(Pg, edges, n_edges, plane, S, bufs)[1]
-        for u0 in range(0, n_d, ROW):
-            n = min(ROW, n_d - u0)
-            for u in range(n):
-                S[_D0 * ROW + u] = D[g, u0 + u, 0]
-                S[_D1 * ROW + u] = D[g, u0 + u, 1]
-                S[_D2 * ROW + u] = D[g, u0 + u, 2]
-            for u in range(n, _padded(n)):
-                S[_D0 * ROW + u], S[_D1 * ROW + u], S[_D2 * ROW + u] = 0.0, 0.0, 0.0
-            for u in range(_padded(n)):
-                S[_BEST * ROW + u] = 0.0
-            _max_over_facets(polar, Jp, S, _padded(n))
-            for u in range(n):
-                best = S[_BEST * ROW + u]
-                s_out[g, u0 + u] = 1.0 / best if best > 0 else np.inf
+    for g in range(G):  # one set at a time, in a loop without reference counting
+        planar[g] = _reach_one(P[g], edges, n_edges, D[g], tol, S, bufs, plane, s_out[g])
     return s_out, planar
 
 
