@@ -43,7 +43,7 @@ import numpy as np
 from . import kernels, simplex
 from .edge_structure import SPAN_TOL, SupportEdges, support_edges
 from .ellipse_bounds import certifiable, ellipse_bounds
-from .grasp import Grasp, pyramid_keys
+from .grasp import Grasp
 from .quality import ProgramStack, program_stack, task_rows
 from .simplex import simplex_reach
 from .wrench_space import (
@@ -788,7 +788,7 @@ def max_wrench_batch(
     grasps, R, t, D, metric6 = _inputs(
         grasps, rotations, translations, directions, rows, torque_scale
     )
-    programs = program_stack(grasps, pyramid_keys(grasps))  # raises for programs of two shapes
+    programs = program_stack(grasps)  # raises for programs of two shapes
     if not programs.bounded:
         raise ValueError(
             "every grasp needs a normal-force or total-force limit (else w* is unbounded)"

@@ -312,13 +312,13 @@ class ProgramStack:
         return ProgramStack(W, G, normal, A_ub, b_ub, [self.keys[g] for g in idx])
 
 
-def program_stack(grasps, keys=None) -> ProgramStack:
+def program_stack(grasps) -> ProgramStack:
     """The force programs of grasps of one shape as arrays over the grasps (:class:`ProgramStack`).
 
     Built as :func:`force_programs` builds them (one stacked product per group of equal pyramids
     and kinds of limits, :func:`force_program` for the others), so each entry equals that
-    function's program.  ``keys``: the grasps' :func:`fracgrasp.grasping.grasp.pyramid_keys`,
-    when the caller has them.
+    function's program; the grasps' :func:`fracgrasp.grasping.grasp.pyramid_keys`, which group
+    them, come with it (:attr:`ProgramStack.keys`) for the batch's methods.
 
     Raises
     ------
@@ -336,7 +336,7 @@ def program_stack(grasps, keys=None) -> ProgramStack:
     True
     """
     grasps = list(grasps)
-    keys = pyramid_keys(grasps) if keys is None else list(keys)
+    keys = pyramid_keys(grasps)
     groups, singles = _groups(grasps, keys)
     own = {g: force_program(grasps[g]) for g in singles}
     shared = [_shared_rows(grasps[idx[0]]) for idx in groups]
@@ -353,9 +353,10 @@ def program_stack(grasps, keys=None) -> ProgramStack:
     for g, prog in own.items():
         W[g], normal[g], A_ub[g], b_ub[g] = prog.W, prog.normal, prog.A_ub, prog.b_ub
     for idx, prog in zip(groups, shared, strict=True):
-        W[idx] = _group_wrenches(G[idx], grasps[idx[0]].pyramids)
-        normal[idx], A_ub[idx] = prog.normal, prog.A_ub
-        b_ub[idx] = _group_limits([grasps[g] for g in idx])
+        sel = slice(None) if len(idx) == k else np.array(idx)  # a map's one group: no copies
+        W[sel] = _group_wrenches(G[sel], grasps[idx[0]].pyramids)
+        normal[sel], A_ub[sel] = prog.normal, prog.A_ub
+        b_ub[sel] = _group_limits([grasps[g] for g in idx])
     return ProgramStack(W, G, normal, A_ub, b_ub, keys)
 
 
