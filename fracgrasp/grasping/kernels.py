@@ -98,7 +98,9 @@ def _load() -> bool:
                 return False
             space = globals()
             for name, nrt in _TO_COMPILE.items():  # all rebound before any compiles
-                space[name] = nb.njit(cache=True, nogil=True, _nrt=nrt)(space[name])
+                # _nrt is a target option of numba's CPU target that its type stubs do not list
+                jit = nb.njit(cache=True, nogil=True, _nrt=nrt)  # type: ignore[call-overload]
+                space[name] = jit(space[name])
             numba = nb
     return True
 
@@ -145,28 +147,52 @@ def _jit_views(fn):
     return fn
 
 
-@_jit
-def _rules(T, basis, bland, tol_pivot, col):  # pragma: no cover - compiled
+@_jit_views
+def _rules(T, basis, bland, tol_pivot, col, ratio):  # pragma: no cover - compiled
     """Entering column ``j``, leaving row ``i`` and status (0 open, 1 optimal, 2 unbounded) of one
-    tableau, as :func:`fracgrasp.grasping.simplex._pivot_rules` decides them."""
+    tableau, as :func:`fracgrasp.grasping.simplex._pivot_rules` decides them.
+
+    Dantzig's column is the first largest reduced cost, taken when it is above the tolerance
+    (``tol_pivot * max(max_k |rc_k|, 1)``): both come from one pass over the objective row,
+    in four interleaved maxima (a maximum does not depend on the order, and ties go to the
+    smaller index, so the column is the one a single scan picks).  Bland's column (the first
+    above the tolerance) needs a second pass.  Each row's ratio is computed once, into
+    ``ratio``."""
     R1, C1 = T.shape
     R, C = R1 - 1, C1 - 1
-    big_rc = 0.0
-    for k in range(C):
-        big_rc = max(big_rc, abs(T[R, k]))
+    b0, b1, b2, b3 = 0.0, 0.0, 0.0, 0.0  # max |rc|, per lane
+    v0, v1, v2, v3 = -np.inf, -np.inf, -np.inf, -np.inf  # largest rc per lane, and its column
+    k0, k1, k2, k3 = -1, -1, -1, -1
+    C4 = C - C % 4
+    for k in range(0, C4, 4):
+        x0, x1, x2, x3 = T[R, k], T[R, k + 1], T[R, k + 2], T[R, k + 3]
+        b0, b1, b2, b3 = max(b0, abs(x0)), max(b1, abs(x1)), max(b2, abs(x2)), max(b3, abs(x3))
+        k0 = k if x0 > v0 else k0
+        v0 = x0 if x0 > v0 else v0
+        k1 = k + 1 if x1 > v1 else k1
+        v1 = x1 if x1 > v1 else v1
+        k2 = k + 2 if x2 > v2 else k2
+        v2 = x2 if x2 > v2 else v2
+        k3 = k + 3 if x3 > v3 else k3
+        v3 = x3 if x3 > v3 else v3
+    for k in range(C4, C):
+        x0 = T[R, k]
+        b0 = max(b0, abs(x0))
+        k0 = k if x0 > v0 else k0
+        v0 = x0 if x0 > v0 else v0
+    big_rc = max(max(b0, b1), max(b2, b3))
+    best_rc, j = v0, k0  # the lanes' winners: the largest, ties to the smaller column
+    for v, kk in ((v1, k1), (v2, k2), (v3, k3)):
+        if v > best_rc or (v == best_rc and kk >= 0 and (j < 0 or kk < j)):
+            best_rc, j = v, kk
     tol = tol_pivot * max(big_rc, 1.0)
-    j = -1
-    best_rc = -np.inf
-    for k in range(C):
-        v = T[R, k]
-        if v > tol:
-            if bland:
+    if not best_rc > tol:
+        return 0, 0, 1
+    if bland:
+        for k in range(C):
+            if T[R, k] > tol:
                 j = k
                 break
-            if v > best_rc:
-                best_rc, j = v, k
-    if j < 0:
-        return 0, 0, 1
     cmax = 0.0
     for r in range(R):
         col[r] = T[r, j]
@@ -174,15 +200,15 @@ def _rules(T, basis, bland, tol_pivot, col):  # pragma: no cover - compiled
     thresh = tol_pivot * max(cmax, 1e-300)
     best = np.inf
     for r in range(R):
-        ratio = _ratio(T, basis, col, r, thresh, C)
-        best = min(best, ratio)
+        ratio[r] = _ratio(T, basis, col, r, thresh, C)
+        best = min(best, ratio[r])
     if best == np.inf:
         return j, 0, 2
     edge = best + 1e-12 * max(abs(best), 1.0)
     i = -1
     key_i = np.inf
     for r in range(R):
-        if _ratio(T, basis, col, r, thresh, C) <= edge:
+        if ratio[r] <= edge:
             if basis[r] < 0:
                 key = -np.inf
             elif bland:
@@ -194,7 +220,7 @@ def _rules(T, basis, bland, tol_pivot, col):  # pragma: no cover - compiled
     return j, i, 0
 
 
-@_jit
+@_jit_views
 def _ratio(T, basis, col, r, thresh, C):  # pragma: no cover - compiled
     """The ratio test's entry of row ``r``: 0 for a big artificial, ``rhs / col`` for a big
     positive ``col``, else inf; clipped at 0 (numpy's ``np.maximum(ratio, 0)``)."""
@@ -206,7 +232,7 @@ def _ratio(T, basis, col, r, thresh, C):  # pragma: no cover - compiled
     return np.inf
 
 
-@_jit
+@_jit_views
 def _pivot(Tb, bb, i, j, col, prow):  # pragma: no cover - compiled
     """One pivot on row ``i``, column ``j`` (the numpy ``_pivot``, entry by entry)."""
     R1, C1 = Tb.shape
@@ -224,11 +250,14 @@ def _pivot(Tb, bb, i, j, col, prow):  # pragma: no cover - compiled
     bb[i] = j
 
 
-@_jit
-def _tableau_one(W, A, bvec, d, T):  # pragma: no cover - compiled
-    """Fill ``T`` (R + 1, C + 1) as :func:`fracgrasp.grasping.simplex._tableau` does for one LP
-    (Householder complement of ``d``, row-scaled ``Q^T W``, limits, slacks, objective
-    ``d^T W``) and return the basis (``-1``: artificial)."""
+@_jit_views
+def _tableau_one(W, A, bvec, d, work):  # pragma: no cover - compiled
+    """Fill the tableau ``T`` (R + 1, C + 1) of ``work`` (:func:`_simplex_scratch`) as
+    :func:`fracgrasp.grasping.simplex._tableau` does for one LP (Householder complement of ``d``,
+    row-scaled ``Q^T W``, limits, slacks, objective ``d^T W``) and its basis (``-1``:
+    artificial), with the Householder vector and matrix in its ``v`` and ``H`` (each entry
+    computed once)."""
+    T, basis, v, H = work[0], work[9], work[5], work[6]
     r, m = W.shape
     p = A.shape[0]
     R, C = r - 1 + p, m + p
@@ -238,20 +267,23 @@ def _tableau_one(W, A, bvec, d, T):  # pragma: no cover - compiled
         if abs(d[k]) > abs(d[jd]):
             jd = k
     sign = np.sign(d[jd])
-    v = d * sign
+    for k in range(r):
+        v[k] = d[k] * sign
     v[jd] -= 1.0
     vv = 0.0
     for k in range(r):
         vv += v[k] * v[k]
+    for q in range(r):  # H = I - 2 v v^T / |v|^2
+        for k in range(r):
+            H[q, k] = (1.0 if k == q else 0.0) - (2.0 * v[k] * v[q] / vv if vv > 1e-30 else 0.0)
     row = 0
-    for q in range(r):  # columns of H = I - 2 v v^T / |v|^2 other than jd
+    for q in range(r):  # the columns of H other than jd
         if q == jd:
             continue
         for c in range(m):
             acc = 0.0
             for k in range(r):
-                h = (1.0 if k == q else 0.0) - (2.0 * v[k] * v[q] / vv if vv > 1e-30 else 0.0)
-                acc += h * W[k, c]
+                acc += H[q, k] * W[k, c]
             T[row, c] = acc
         big = 0.0
         for c in range(m):
@@ -270,21 +302,18 @@ def _tableau_one(W, A, bvec, d, T):  # pragma: no cover - compiled
         for k in range(r):
             acc += d[k] * W[k, c]
         T[R, c] = acc
-    basis = np.empty(R, dtype=np.int64)
     for k in range(R):
         basis[k] = -1 if k < r - 1 else m + k - (r - 1)
-    return basis
 
 
-@_jit
-def _certify_one(T0, T, basis, r):  # pragma: no cover - compiled
+@_jit_views
+def _certify_one(T0, T, basis, r, Bm, x):  # pragma: no cover - compiled
     """``(s, ok)`` of an optimal tableau from its final basis, as the numpy ``_certify``: the
     basic primal values solved from the original columns (Gaussian elimination, partial
-    pivoting), nonnegative and artificials zero within 1e-9 of ``max(|b|, 1)``."""
+    pivoting), nonnegative and artificials zero within 1e-9 of ``max(|b|, 1)``; ``Bm`` (R, R)
+    and ``x`` (R,) are scratch."""
     R1, C1 = T.shape
     R, C = R1 - 1, C1 - 1
-    Bm = np.zeros((R, R))
-    x = np.zeros(R)
     for k in range(R):
         x[k] = T0[k, C] if k >= r - 1 else 0.0
     scale = 1.0
@@ -354,31 +383,66 @@ def simplex_solve(W, A, b, idx, d, max_pivots, tol_pivot):  # pragma: no cover -
         the certificate rejects).
     """
     B = idx.shape[0]
-    r, m = W.shape[1], W.shape[2]
-    p = A.shape[1]
-    R1, C1 = r - 1 + p + 1, m + p + 1
-    T = np.empty((R1, C1))
-    T0 = np.empty((R1, C1))
-    col = np.empty(R1)
-    prow = np.empty(C1)
+    work = _simplex_scratch(W.shape[1], A.shape[1], W.shape[2])
     s = np.full(B, np.nan)
     status = np.zeros(B, dtype=np.int64)
-    for k in range(B):
-        basis = _tableau_one(W[idx[k, 0]], A[idx[k, 1]], b[idx[k, 1]], d[k].copy(), T)
-        T0[:, :] = T
-        st = 0
-        for it in range(max_pivots):
-            j, i, st = _rules(T, basis, it >= max_pivots // 2, tol_pivot, col)
-            if st != 0:
-                break
-            _pivot(T, basis, i, j, col, prow)
-        if st == 2:
-            s[k], status[k] = np.inf, 2
-        elif st == 1:
-            val, ok = _certify_one(T0, T, basis, r)
-            if ok:
-                s[k], status[k] = val, 1
+    for k in range(B):  # one LP at a time, in a loop without reference counting
+        s[k], status[k] = _solve_one(
+            W[idx[k, 0]], A[idx[k, 1]], b[idx[k, 1]], d[k], work, max_pivots, tol_pivot
+        )
     return s, status
+
+
+@_jit
+def _simplex_scratch(r, p, m):  # pragma: no cover - compiled
+    """Scratch of :func:`_solve_one` for LPs of ``r`` rows, ``p`` limits and ``m`` columns:
+    ``(T, T0, col, prow, ratio, v, H, Bm, x, basis)``."""
+    R1, C1 = r - 1 + p + 1, m + p + 1
+    R = R1 - 1
+    return (
+        np.empty((R1, C1)),
+        np.empty((R1, C1)),
+        np.empty(R1),
+        np.empty(C1),
+        np.empty(R),
+        np.empty(r),
+        np.empty((r, r)),
+        np.empty((R, R)),
+        np.empty(R),
+        np.empty(R, dtype=np.int64),
+    )
+
+
+@_jit_views
+def _solve_one(W, A, b, d, work, max_pivots, tol_pivot):  # pragma: no cover - compiled
+    """``(s, status)`` of one LP of :func:`simplex_solve`: tableau, pivots, certificate."""
+    T, T0, col, prow, ratio, Bm, x, basis = (
+        work[0],
+        work[1],
+        work[2],
+        work[3],
+        work[4],
+        work[7],
+        work[8],
+        work[9],
+    )
+    _tableau_one(W, A, b, d, work)
+    for r in range(T.shape[0]):  # the original tableau, for the certificate
+        for c in range(T.shape[1]):
+            T0[r, c] = T[r, c]
+    st = 0
+    for it in range(max_pivots):
+        j, i, st = _rules(T, basis, it >= max_pivots // 2, tol_pivot, col, ratio)
+        if st != 0:
+            break
+        _pivot(T, basis, i, j, col, prow)
+    if st == 2:
+        return np.inf, 2
+    if st == 1:
+        val, ok = _certify_one(T0, T, basis, W.shape[0], Bm, x)
+        if ok:
+            return val, 1
+    return np.nan, 0
 
 
 # -- the planar support functions ------------------------------------------------------------------
@@ -649,10 +713,14 @@ def _sides_of(Pi, Ki, normal_j, S):  # pragma: no cover - compiled
 
 
 @_jit_views
-def _pair_normals(S, Np, e0, e1, e2, s0, s1, s2):  # pragma: no cover - compiled
-    """Facet normals ``a = e_i x e_j`` of one (turned) edge of contact i, ``e`` starting at ``s``,
-    with the ``Np`` edges of rows ``_B0.._T2`` (every one a facet, :func:`_set_facets`), and their
-    heights over the two edges' start points, ``a . (s_i + s_j)``, vectorised over them."""
+def _pair_normals(S, Np, Pi, p):  # pragma: no cover - compiled
+    """Facet normals ``a = e_i x e_j`` of edge ``p`` of contact i (column ``p`` of ``Pi`` (10, E),
+    as :func:`_polygon` writes it), turned by its ``sigma``, with the ``Np`` edges of rows
+    ``_B0.._T2`` (every one a facet, :func:`_set_facets`), and their heights over the two
+    edges' start points, ``a . (s_i + s_j)``, vectorised over them."""
+    sigma = Pi[9, p]
+    e0, e1, e2 = sigma * Pi[0, p], sigma * Pi[1, p], sigma * Pi[2, p]
+    s0, s1, s2 = Pi[3, p], Pi[4, p], Pi[5, p]
     for q in range(Np):
         b0, b1, b2 = S[_B0 * ROW + q], S[_B1 * ROW + q], S[_B2 * ROW + q]
         a0 = e1 * b2 - e2 * b1
@@ -744,11 +812,11 @@ def _max_over_facets(polar, J, S, n):  # pragma: no cover - compiled
 
 
 @_jit_views
-def _set_facets(Pg, edges, n_edges, plane, S, bufs):  # pragma: no cover - compiled
+def _set_facets(Pg, edges, n_edges, bufs):  # pragma: no cover - compiled
     r"""The facets of one set whose contacts are planar (normals ``plane`` (n_c, 3)): their polar
     points in ``bufs[2]`` (3, cap), zero-padded to a multiple of :data:`LANE`; returns
-    ``(J, Jp)``, the facet count and the padded one.  ``bufs = (poly, F, polar, kept, sides)``
-    scratch; ``sides[k, t]`` is, for the ``k``-th pair of contacts and side ``t`` (+1, -1), how
+    ``(J, Jp)``, the facet count and the padded one.  ``bufs`` is :func:`_scratch`'s, with the
+    contacts' unit plane normals in ``plane`` (n_c, 3); ``sides[k, t]`` is, for the ``k``-th pair of contacts and side ``t`` (+1, -1), how
     many of contact i's and of contact j's edges met there (for counting: ``planar_facets``).
 
     Edge ``e_i`` of contact i's polygon and edge ``e_j`` of contact j's make a facet of the sum
@@ -769,7 +837,7 @@ def _set_facets(Pg, edges, n_edges, plane, S, bufs):  # pragma: no cover - compi
     zero area against the plane's own).  The facets of a pair of contacts come side by side
     (those of side +1, then of side -1), so their order differs from the pairs' order; the
     maximum over them does not depend on it."""
-    poly, F, polar, kept, sides = bufs
+    poly, F, polar, kept, sides, S, plane = bufs
     n_c = Pg.shape[0]
     for m in range(n_c):
         kept[m] = _polygon(Pg[m], edges[m], n_edges[m], plane[m], S, poly[m])
@@ -786,9 +854,7 @@ def _set_facets(Pg, edges, n_edges, plane, S, bufs):  # pragma: no cover - compi
                 Np = _padded(n)
                 for u in range(n_i if n > 0 else 0):
                     p = int(S[(_SP if side > 0 else _SM) * ROW + u])
-                    sigma = Pi[9, p]
-                    e0, e1, e2 = sigma * Pi[0, p], sigma * Pi[1, p], sigma * Pi[2, p]
-                    _pair_normals(S, Np, e0, e1, e2, Pi[3, p], Pi[4, p], Pi[5, p])
+                    _pair_normals(S, Np, Pi, p)
                     if n_c > 2:
                         _others_height(Pg, i, j, S, Np)
                     J = _append_facets(S, n, Np, F, J)
@@ -803,20 +869,30 @@ def _set_facets(Pg, edges, n_edges, plane, S, bufs):  # pragma: no cover - compi
 
 @_jit
 def _scratch(n_c, E):  # pragma: no cover - compiled
-    """Scratch of :func:`_set_facets` for ``n_c`` contacts of ``E`` pyramid edges at most."""
+    """Scratch of :func:`_set_facets` for ``n_c`` contacts of ``E`` pyramid edges at most:
+    ``(poly, F, polar, kept, sides, S, plane)``, the polygons' kept edges (:func:`_polygon`),
+    the facets' normals and heights, their polar points, the kept edges' counts, the sides'
+    (:func:`_set_facets`), the scratch rows (:data:`ROW`) and the contacts' plane normals."""
     Ep = _padded(E)
     cap = n_c * (n_c - 1) // 2 * E * Ep + 2 * n_c + LANE
-    poly = np.zeros((n_c, 10, Ep))
-    sides = np.zeros((max(n_c * (n_c - 1) // 2, 1), 2, 2), dtype=np.int64)
-    return poly, np.empty((4, cap)), np.empty((3, cap)), np.empty(n_c, dtype=np.int64), sides
+    return (
+        np.zeros((n_c, 10, Ep)),
+        np.empty((4, cap)),
+        np.empty((3, cap)),
+        np.empty(n_c, dtype=np.int64),
+        np.zeros((max(n_c * (n_c - 1) // 2, 1), 2, 2), dtype=np.int64),
+        np.zeros(_N_ROWS * ROW),
+        np.empty((n_c, 3)),
+    )
 
 
 @_jit_views
-def _reach_one(Pg, edges, n_edges, Dg, tol, S, bufs, plane, s_g):  # pragma: no cover - compiled
-    """:func:`planar_reach` of one set: ``s_g`` filled, and whether its contacts are planar."""
+def _reach_one(Pg, edges, n_edges, Dg, tol, bufs, s_g):  # pragma: no cover - compiled
+    """:func:`planar_reach` of one set: ``s_g`` filled, and whether its contacts are planar
+    (``bufs``: :func:`_scratch`)."""
     n_c, V = Pg.shape[0], Pg.shape[1]
     n_d = Dg.shape[0]
-    polar = bufs[2]
+    polar, S, plane = bufs[2], bufs[5], bufs[6]
     all_planar = True
     cross0, scale, big = 0.0, 0.0, 0.0
     for m in range(n_c):
@@ -830,7 +906,7 @@ def _reach_one(Pg, edges, n_edges, Dg, tol, S, bufs, plane, s_g):  # pragma: no 
     if not _surely_solid(Pg, plane[0], cross0, tol, scale, big):
         if _thin_one(Pg.reshape((n_c * V, 3)), tol)[3]:
             return True  # a flat sum: NaN, the caller decides
-    Jp = _set_facets(Pg, edges, n_edges, plane, S, bufs)[1]
+    Jp = _set_facets(Pg, edges, n_edges, bufs)[1]
     for u0 in range(0, n_d, ROW):
         n = min(ROW, n_d - u0)
         for u in range(n):
@@ -890,11 +966,9 @@ def planar_reach(P, edges, n_edges, D, tol):  # pragma: no cover - compiled
     n_d = D.shape[1]
     s_out = np.full((G, n_d), np.nan)
     planar = np.zeros(G, dtype=np.bool_)
-    S = np.zeros(_N_ROWS * ROW)
     bufs = _scratch(n_c, E)
-    plane = np.empty((n_c, 3))
     for g in range(G):  # one set at a time, in a loop without reference counting
-        planar[g] = _reach_one(P[g], edges, n_edges, D[g], tol, S, bufs, plane, s_out[g])
+        planar[g] = _reach_one(P[g], edges, n_edges, D[g], tol, bufs, s_out[g])
     return s_out, planar
 
 
@@ -911,14 +985,13 @@ def planar_facets(P, edges, n_edges, tol):  # pragma: no cover - compiled
     E = edges.shape[1]
     if E > ROW:
         raise ValueError("planar_facets: more pyramid edges per contact than ROW")
-    S = np.zeros(_N_ROWS * ROW)
     bufs = _scratch(n_c, E)
     cap = bufs[2].shape[1]
     kept = np.zeros((G, n_c), dtype=np.int64)
     count = np.full(G, -1, dtype=np.int64)
     points = np.zeros((G, 3, cap))
     met = np.zeros((G,) + bufs[4].shape, dtype=np.int64)
-    plane = np.empty((n_c, 3))
+    plane = bufs[6]
     for g in range(G):
         Pg = P[g]
         all_planar = True
@@ -928,7 +1001,7 @@ def planar_facets(P, edges, n_edges, tol):  # pragma: no cover - compiled
             all_planar = all_planar and flat_m
         if not all_planar or _thin_one(Pg.reshape((n_c * V, 3)), tol)[3]:
             continue
-        J = _set_facets(Pg, edges, n_edges, plane, S, bufs)[0]
+        J = _set_facets(Pg, edges, n_edges, bufs)[0]
         count[g] = J
         kept[g] = bufs[3]
         points[g, :, :J] = bufs[2][:, :J]
