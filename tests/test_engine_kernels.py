@@ -13,7 +13,8 @@ import pytest
 
 import fracgrasp as fg
 from fracgrasp.grasping import kernels
-from fracgrasp.grasping.engine import max_wrench_batch, support_reach
+from fracgrasp.grasping.edge_structure import support_edges
+from fracgrasp.grasping.engine import max_wrench_batch, planar_kernel_inputs, support_reach
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
 from bench_engine import TASKS, crs_kwargs, sphere_grasp, sphere_placements  # noqa: E402
@@ -45,6 +46,21 @@ def test_switch_reads_the_environment(monkeypatch):
     assert not kernels.enabled()
     monkeypatch.setenv(kernels.ENV_SWITCH, "1")
     assert kernels.enabled() == kernels.available()
+
+
+@needs_numba
+def test_kernel_points_are_the_same_from_either_copy(monkeypatch):
+    """``planar_kernel_inputs`` builds the kernel's points by the compiled copy
+    (``kernels.fill_points``) or by numpy: the same array, for contacts of different sizes and
+    points laid out as the engine hands them (the set axis not the outermost in memory)."""
+    rng = np.random.default_rng(3)
+    data = support_edges([rng.normal(size=(3, 5)), rng.normal(size=(3, 4))])
+    raw = [rng.normal(size=(5, 7, 3)), rng.normal(size=(4, 7, 3))]
+    points = [np.swapaxes(r, 0, 1) for r in raw]  # (G, n, 3), strides of the engine's layout
+    fast, slow = _both_paths(monkeypatch, lambda: planar_kernel_inputs(points, data)[0])
+    assert fast.shape == slow.shape == (7, 2, 6, 3)
+    assert np.array_equal(fast, slow)
+    assert np.array_equal(fast[:, 1, 1:5], points[1]) and not fast[:, 1, 5].any()
 
 
 def test_warm_loads_every_kernel():

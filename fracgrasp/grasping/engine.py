@@ -250,9 +250,14 @@ def planar_kernel_inputs(points, data: SupportEdges) -> tuple[np.ndarray, np.nda
     ``(G, n_c, V, 3)`` with each contact's origin first (a shorter contact repeats it, which adds
     no hull), each contact's edges padded to the longest ``(n_c, E, 2)``, and their counts."""
     G, n_c, V = points[0].shape[0], len(points), 1 + max(p.shape[1] for p in points)
-    P = np.zeros((G, n_c, V, 3))
-    for m, p in enumerate(points):
-        P[:, m, 1 : 1 + p.shape[1]] = p
+    if kernels.enabled():
+        P = np.empty((G, n_c, V, 3))
+        for m, p in enumerate(points):
+            kernels.fill_points(P, m, p)
+    else:  # the same arrays, by numpy (for counting, without numba)
+        P = np.zeros((G, n_c, V, 3))
+        for m, p in enumerate(points):
+            P[:, m, 1 : 1 + p.shape[1]] = p
     E = max(len(e) for e in data.edges)
     edges = np.zeros((n_c, E, 2), dtype=np.int64)
     for m, e in enumerate(data.edges):

@@ -52,6 +52,7 @@ __all__ = [
     "ROW",
     "available",
     "enabled",
+    "fill_points",
     "planar_facets",
     "planar_reach",
     "simplex_solve",
@@ -126,6 +127,7 @@ def warm() -> float:
     edges = np.array([[[0, 1], [1, 2], [2, 3], [3, 0]]] * 2, dtype=np.int64)
     planar_reach(P, edges, np.array([4, 4]), d[None], 1e-9)
     planar_facets(P, edges, np.array([4, 4]), 1e-9)
+    fill_points(P, 0, P[:, 1, :3])
     return time.perf_counter() - t0
 
 
@@ -922,6 +924,26 @@ def _reach_one(Pg, edges, n_edges, Dg, tol, bufs, s_g):  # pragma: no cover - co
             best = S[_BEST * ROW + u]
             s_g[u0 + u] = 1.0 / best if best > 0 else np.inf
     return True
+
+
+@_jit_views
+def fill_points(P, m, X):  # pragma: no cover - compiled
+    """``P[:, m]`` (P (G, n_c, V, 3), :func:`planar_reach`'s points) from contact ``m``'s points
+    ``X`` (G, n, 3), ``n < V``, of any strides: the origin first, then ``X[g]``, then the origin
+    again up to ``V``.  One pass over the sets; numpy's copy of a map's points, whose set axis
+    is their innermost but one, ran a three-entry inner loop per point (0.14 ms of the
+    two-contact map's 1.3 ms)."""
+    G, V = P.shape[0], P.shape[2]
+    n = X.shape[1]
+    for g in range(G):
+        for c in range(3):
+            P[g, m, 0, c] = 0.0
+        for k in range(n):
+            for c in range(3):
+                P[g, m, 1 + k, c] = X[g, k, c]
+        for k in range(1 + n, V):
+            for c in range(3):
+                P[g, m, k, c] = 0.0
 
 
 @_jit
