@@ -112,13 +112,15 @@ def test_max_wrench_batch_unchanged_by_how_programs_are_built():
 
 
 def test_grasp_matrices_equal_grasp_matrix_one_by_one():
-    """Stacked, with and without a soft finger in the list (its extra column)."""
+    """Stacked, with and without a soft finger in the list (its extra column); with ``exact``,
+    grasp_matrix's own products, to the bit."""
     grasps = _mixed_grasps()
     point = [g for g in grasps if not g.soft]
     for group in (point, [g for g in grasps if g.soft]):
-        stacked = grasp_matrices(group)
-        for g, G in zip(group, stacked, strict=True):
+        stacked, exact = grasp_matrices(group), grasp_matrices(group, exact=True)
+        for g, G, Gx in zip(group, stacked, exact, strict=True):
             np.testing.assert_allclose(G, grasp_matrix(g), rtol=0, atol=1e-16)
+            np.testing.assert_array_equal(Gx, grasp_matrix(g))
     # G f is the wrench at O of the contact forces: check one column against the cross product
     g, G = point[1], grasp_matrices(point[:2])[1]
     c = g.contacts[1]
@@ -147,17 +149,32 @@ def _one_shape_grasps() -> list:
     return out
 
 
+def _actuated(grasps: list) -> list:
+    """The grasps on the CRS fingers (J of §V.A), every third turned with the hand (J's rows
+    too), every fourth with a transmission, the two motors' limits finite on one side or both
+    (three rows either way): groups of one shape."""
+    rot = Rotation.from_rotvec([0.2, 0.5, -0.3]).as_matrix()
+    patterns = ([[-2.0, 2.0], [-np.inf, 3.0]], [[-np.inf, 2.5], [-1.0, 3.0]])
+    out = []
+    for i, g in enumerate(grasps):
+        kw: dict = {"jacobian": crs_world_jacobian(), "actuator_limits": patterns[i % 2]}
+        if i % 4 == 3:  # two motors coupled (the printed T has one: other limit rows)
+            kw["transmission"] = np.array([[1.0, 0.3], [0.0, 1.0]])
+        a = g.with_limits(**kw)
+        out.append(a.moved(rot, [0.0, 0.01, 0.0]) if i % 3 == 0 else a)
+    return out
+
+
 @pytest.mark.parametrize("kind", ["groups", "budget", "actuators"])
 def test_program_stack_entries_equal_force_program_one_by_one(kind):
     """Entry g of every stacked array is grasp g's program: W to round-off of |W| (and bitwise
-    force_programs' W, the same products), the rest exactly; the grasp matrices too."""
+    force_programs' W, the same products), the limit rows to round-off (exactly where they are
+    copies), the rest exactly; the grasp matrices too."""
     grasps = _one_shape_grasps()
     if kind == "budget":  # a total-force row after the normal rows
         grasps = [g.with_limits(max_total_normal_force=9.0 + i) for i, g in enumerate(grasps)]
-    elif kind == "actuators":  # each grasp's own rows: no group
-        grasps = [
-            g.with_limits(jacobian=crs_world_jacobian(), actuator_limits=[2.0]) for g in grasps[:4]
-        ]
+    elif kind == "actuators":  # each grasp's own rows, stacked by groups of one pattern
+        grasps = _actuated(grasps)
     stack = program_stack(grasps)
     progs = force_programs(grasps)
     n = len(grasps)
@@ -168,8 +185,10 @@ def test_program_stack_entries_equal_force_program_one_by_one(kind):
             stack.W[g], ref.W, rtol=0, atol=1e-15 * max(1.0, np.abs(ref.W).max())
         )
         np.testing.assert_array_equal(stack.W[g], prog.W)
-        for name in ("normal", "A_ub", "b_ub"):
+        for name in ("normal", "b_ub"):
             np.testing.assert_array_equal(getattr(stack, name)[g], getattr(ref, name), name)
+        scale = max(1.0, np.abs(ref.A_ub).max())
+        np.testing.assert_allclose(stack.A_ub[g], ref.A_ub, rtol=0, atol=1e-15 * scale)
         np.testing.assert_allclose(stack.G[g], grasp_matrix(grasp), rtol=0, atol=1e-16)
     assert stack.keys == pyramid_keys(grasps)
     idx = [3, 0, n - 1]
@@ -203,3 +222,14 @@ def test_the_elliptic_flag_says_whether_a_contact_has_elliptic_friction():
     assert expected == [
         any(isinstance(c.friction, fg.EllipticFriction) for c in g.contacts) for g in grasps
     ]
+
+
+def test_max_wrench_batch_of_actuated_grasps_in_groups_equals_max_wrench():
+    """Actuated grasps whose limit rows program_stack stacks by groups: the engine's values
+    are one HiGHS LP at a time."""
+    grasps = _actuated(_one_shape_grasps())[:8]
+    dirs = np.array([[0, 0, 0, 0, 0, 1.0], [0, 0, 0, 1.0, 0.5, 0], [0, 0, 0, 0.3, -1.0, 0.2]])
+    res = fg.max_wrench_batch(grasps, (np.eye(3)[None], np.zeros((1, 3))), dirs, "moment")
+    ref = [[fg.max_wrench(g, d, "moment").value for d in dirs] for g in grasps]
+    assert res.method == "simplex+ellipse-bounds"  # two are elliptic: values of their pyramids
+    np.testing.assert_allclose(res.values[:, 0], ref, rtol=1e-9, atol=1e-12)

@@ -523,9 +523,11 @@ def grasp_matrix(grasp: Grasp) -> np.ndarray:
     return np.hstack(blocks)
 
 
-def grasp_matrices(grasps) -> np.ndarray:
+def grasp_matrices(grasps, exact: bool = False) -> np.ndarray:
     """Eq. (1) for many grasps of the same contact widths: ``(k, 6, sum widths)``, one stacked
-    product instead of one :func:`grasp_matrix` each (equal to it up to round-off).
+    product instead of one :func:`grasp_matrix` each (equal to it up to round-off; with ``exact``,
+    to the bit: the moment blocks as its products ``[p]x R``, not as cross products, at a few
+    times the cost).
 
     Examples
     --------
@@ -533,15 +535,28 @@ def grasp_matrices(grasps) -> np.ndarray:
     >>> G = grasp_matrices(gs)
     >>> G.shape, bool(np.allclose(G[1], grasp_matrix(gs[1]), rtol=0, atol=1e-16))
     ((2, 6, 6), True)
+    >>> bool(np.array_equal(grasp_matrices(gs, exact=True)[1], grasp_matrix(gs[1])))
+    True
     """
     grasps = list(grasps)
     if any(g.soft for g in grasps):  # a soft finger's extra column: one grasp at a time
         return np.array([grasp_matrix(g) for g in grasps])
     frames, pos = contact_geometry(grasps)  # (k, n, 3, 3), (k, n, 3)
-    # the blocks [R_i; [p_i]x R_i]: column j of [p]x R is p x R[:, j]
-    moment = np.cross(pos[:, :, None, :], np.swapaxes(frames, -1, -2)).swapaxes(-1, -2)
+    if exact:
+        moment = _skews(pos) @ frames
+    else:  # the blocks [R_i; [p_i]x R_i]: column j of [p]x R is p x R[:, j]
+        moment = np.cross(pos[:, :, None, :], np.swapaxes(frames, -1, -2)).swapaxes(-1, -2)
     blocks = np.concatenate([frames, moment], axis=-2)  # (k, n, 6, 3)
     return np.concatenate(list(np.moveaxis(blocks, 1, 0)), axis=-1)
+
+
+def _skews(v: np.ndarray) -> np.ndarray:
+    """:func:`skew` of each vector of ``v`` (..., 3): ``(..., 3, 3)``, the same entries."""
+    out = np.zeros(v.shape + (3,))
+    x, y, z = v[..., 0], v[..., 1], v[..., 2]
+    out[..., 0, 1], out[..., 0, 2], out[..., 1, 2] = -z, y, -x
+    out[..., 1, 0], out[..., 2, 0], out[..., 2, 1] = z, -y, x
+    return out
 
 
 def primitive_wrenches(grasp: Grasp) -> np.ndarray:

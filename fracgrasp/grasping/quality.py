@@ -47,6 +47,7 @@ from scipy.optimize import linprog
 from .edge_structure import SPAN_TOL
 from .grasp import (
     Grasp,
+    contact_geometry,
     grasp_matrices,
     grasp_matrix,
     internal_forces,
@@ -197,17 +198,26 @@ def force_programs(grasps) -> list[ForceProgram]:
     return out
 
 
-def _groups(grasps: list, keys) -> tuple[list, list]:
-    """``(groups, singles)``: index lists of two or more point-contact grasps without actuator
-    limits that share their pyramids and kinds of limits (one stacked product each), and the
-    indices of the other grasps (one :func:`force_program` each)."""
+def _groups(grasps: list, keys, actuators: bool = False) -> tuple[list, list]:
+    """``(groups, singles)``: index lists of two or more point-contact grasps that share their
+    pyramids and kinds of limits (one stacked product each), and the indices of the other grasps
+    (one :func:`force_program` each).  Grasps with actuator limits group only with
+    ``actuators`` (:func:`program_stack` stacks their rows), by their jacobian's and
+    transmission's shapes and which limits are finite (the same rows)."""
     singles: list = []
     groups: dict = {}
     for g, (grasp, key) in enumerate(zip(grasps, keys, strict=True)):
-        if grasp.soft or grasp.actuator_limits is not None:
+        lim = grasp.actuator_limits
+        if grasp.soft or (lim is not None and not actuators):
             singles.append(g)
         else:
-            limits = (grasp.max_normal_force is not None, grasp.max_total_normal_force is not None)
+            limits: tuple = (
+                grasp.max_normal_force is not None,
+                grasp.max_total_normal_force is not None,
+            )
+            if lim is not None:
+                shapes = (np.shape(grasp.jacobian), np.shape(grasp.transmission))
+                limits += (shapes, tuple(np.isfinite(lim).ravel().tolist()))
             groups.setdefault((key, limits), []).append(g)
     singles.extend(idx[0] for idx in groups.values() if len(idx) == 1)
     return [idx for idx in groups.values() if len(idx) > 1], sorted(singles)
@@ -257,6 +267,31 @@ def _shared_rows(grasp: Grasp) -> ForceProgram:
     for arr in (template.to_local, template.normal, template.A_ub):
         arr.setflags(write=False)
     return template
+
+
+def _actuator_rows(grasps: list, to_local: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The actuator rows of :func:`force_program` for grasps whose jacobians and transmissions
+    have one shape and whose finite limits are the same: ``t_j <= hi`` as ``a_j``, ``t_j >= lo``
+    as ``-a_j``, with :math:`a = T^T J^T R` (:attr:`Grasp.actuation_matrix`) times ``to_local``,
+    one stacked product; rows ``(k, p_a, m)`` and their bounds ``(k, p_a)``."""
+    frames, _ = contact_geometry(grasps)  # (k, n, 3, 3): R block-diagonal, (k, 3 n, 3 n)
+    k, n = frames.shape[:2]
+    R = np.zeros((k, 3 * n, 3 * n))
+    for i in range(n):
+        R[:, 3 * i : 3 * i + 3, 3 * i : 3 * i + 3] = frames[:, i]
+    J = np.array([g.jacobian for g in grasps])
+    T = np.array([np.eye(J.shape[2]) if g.transmission is None else g.transmission for g in grasps])
+    act = np.swapaxes(T, 1, 2) @ np.swapaxes(J, 1, 2) @ R @ to_local  # (k, n_a, m)
+    lim = np.array([g.actuator_limits for g in grasps])  # (k, n_a, 2): [lower, upper]
+    rows, rhs = [], []
+    for j, (lo, hi) in enumerate(lim[0]):
+        if math.isfinite(hi):
+            rows.append(act[:, j])
+            rhs.append(lim[:, j, 1])
+        if math.isfinite(lo):
+            rows.append(-act[:, j])
+            rhs.append(-lim[:, j, 0])
+    return np.stack(rows, axis=1), np.stack(rhs, axis=1)
 
 
 def _group_limits(grasps: list) -> np.ndarray:
@@ -337,7 +372,7 @@ def program_stack(grasps) -> ProgramStack:
     """
     grasps = list(grasps)
     keys = pyramid_keys(grasps)
-    groups, singles = _groups(grasps, keys)
+    groups, singles = _groups(grasps, keys, actuators=True)
     own = {g: force_program(grasps[g]) for g in singles}
     shared = [_shared_rows(grasps[idx[0]]) for idx in groups]
     shapes = {(p.W.shape, p.normal.shape, p.A_ub.shape) for p in [*own.values(), *shared]}
@@ -354,9 +389,19 @@ def program_stack(grasps) -> ProgramStack:
         W[g], normal[g], A_ub[g], b_ub[g] = prog.W, prog.normal, prog.A_ub, prog.b_ub
     for idx, prog in zip(groups, shared, strict=True):
         sel = slice(None) if len(idx) == k else np.array(idx)  # a map's one group: no copies
-        W[sel] = _group_wrenches(G[sel], grasps[idx[0]].pyramids)
+        group = [grasps[g] for g in idx]
+        actuated = group[0].actuator_limits is not None
+        # an actuated grasp's W from grasp_matrix's products, as force_program (which built
+        # its program alone before): the same values to the bit
+        Gw = grasp_matrices(group, exact=True) if actuated else G[sel]
+        W[sel] = _group_wrenches(Gw, group[0].pyramids)
         normal[sel], A_ub[sel] = prog.normal, prog.A_ub
-        b_ub[sel] = _group_limits([grasps[g] for g in idx])
+        limits = _group_limits(group)
+        b_ub[sel, : limits.shape[1]] = limits
+        if actuated:  # each grasp's own rows after the force limits
+            A_ub[sel, limits.shape[1] :], b_ub[sel, limits.shape[1] :] = _actuator_rows(
+                group, prog.to_local
+            )
     return ProgramStack(W, G, normal, A_ub, b_ub, keys)
 
 
