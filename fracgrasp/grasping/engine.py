@@ -617,7 +617,10 @@ cases, 3-6 tips, 10,000 sets x 3 directions, both methods forced on both paths, 
 per-case factors were 1.1-11.9 on the compiled path (6.2-11.9 on the sphere cases) and 0.77-2.0
 on the numpy path (its bounded-variable simplex); 'auto' picks the faster method in every case
 for a constant in [5.7, 9.7) compiled, [0.89, 5.7) numpy, and each constant is the geometric
-middle of its interval (the 2-core machine at load ~13-16)."""
+middle of its interval (the 2-core machine at load ~13-16).  Measured again after the compiled
+simplex (2.4x) and support functions (1.2x) got faster (2026-12-22, load 1.5): factors
+2.7-6.2 compiled, 0.75-2.2 numpy, and the same intervals, [5.71, 9.70) and [0.89, 5.71), so
+the constants stand."""
 
 
 def _support_pays(programs: ProgramStack, sets, rows, n_t) -> bool:
@@ -655,7 +658,12 @@ def support_flops(blocks) -> tuple[int, int]:
         the height :math:`a \cdot (s_i + s_j)`, the other contacts' :math:`\max_k a \cdot p_k`
         and the division by it, :math:`28 + 5 (n_c - 2) V`), and both sides of each contact's
         plane.  Per direction: :math:`a_j \cdot d` and the running maximum over the facets,
-        6 flops each, about half the edge pairs being facets.
+        6 flops each, about half the edge pairs being facets.  This is the cost model that
+        ``'auto'`` weighs against :func:`simplex_flops` (with :data:`SIMPLEX_FLOP_COST`, measured
+        with it), not a count of what the compiled kernel runs: the kernel sorts each polygon's
+        edges once by the side of the facet test and builds only the pairs that are facets
+        (:func:`fracgrasp.grasping.kernels.planar_facets` counts those; benchmarks/bench_limit.py
+        gives both).
 
     Examples
     --------
