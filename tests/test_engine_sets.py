@@ -124,3 +124,14 @@ def test_a_ring_map_without_and_with_a_translated_placement_agree():
     moved = [g.moved(np.eye(3), [0.001, 0.0, 0.0]) for g in grasps]  # the added placement
     alone = max_wrench_batch(moved, (np.eye(3)[None], np.zeros((1, 3))), D, "moment").values
     np.testing.assert_allclose(more[:, 4], alone[:, 0], rtol=1e-9, atol=1e-12)
+
+
+def test_unique_rows_equal_np_unique_with_repeats_and_signed_zeros():
+    """The distinct LPs of a ring map's sets (set, direction) and the sets themselves: what
+    np.unique over the rows gives, -0.0 and 0.0 the same row."""
+    rng = np.random.default_rng(8)
+    for n, c in ((1, 1), (7, 2), (300, 4)):
+        key = rng.integers(-1, 2, (n, c)) * 0.5
+        key[rng.random((n, c)) < 0.2] = -0.0
+        for got, ref in zip(engine._unique_rows(key), _unique_rows(key), strict=True):
+            np.testing.assert_array_equal(got, ref)

@@ -414,28 +414,33 @@ def _row_matrices(X, gidx, t_c, rows, metric):
 def _set_keys(t_c, rows, gidx):
     """Placements that see the same projected set: same grasp and (for moments) same ``t_c``.
 
-    ``(keys, inverse, first)`` as ``np.unique(key, axis=0, return_index=True,
-    return_inverse=True)`` gives them (sorted rows, the first placement of each), by one
-    stable lexicographic sort of the rows (np.unique's row view costs 3x as much).  Where the
-    grasp alone picks the set (force rows, or one ``t_c`` for every placement, as a ring map's
-    rotations about O), the runs of ``gidx`` are the sets: it is non-decreasing
-    (:func:`_placement` flattens the placements grasp by grasp)."""
+    ``(keys, inverse, first)`` (:func:`_unique_rows` of the grasp and the rounded ``t_c``: sorted
+    rows, the first placement of each).  Where the grasp alone picks the set (force rows, or
+    one ``t_c`` for every placement, as a ring map's rotations about O), the runs of ``gidx``
+    are the sets: it is non-decreasing (:func:`_placement` flattens the placements grasp by
+    grasp)."""
     moments = len(rows) == 3 and rows[0] == 3
     tc = np.round(t_c, 12) if moments else t_c
     if moments and not np.all(tc == tc[:1]):
-        key = np.column_stack([gidx, tc])
-        order = np.lexsort(key.T[::-1])  # column 0 first
-        ranked = key[order]
-        new = np.ones(len(ranked), dtype=bool)
-        np.any(ranked[1:] != ranked[:-1], axis=1, out=new[1:])
-        inverse = np.empty(len(ranked), dtype=int)
-        inverse[order] = np.cumsum(new) - 1
-        return ranked[new], inverse, order[new]
+        return _unique_rows(np.column_stack([gidx, tc]))
     new = np.ones(len(gidx), dtype=bool)
     np.not_equal(gidx[1:], gidx[:-1], out=new[1:])
     first = np.flatnonzero(new)
     keys = np.column_stack([gidx[first], tc[first]]) if moments else gidx[first, None] * 1.0
     return keys, np.cumsum(new) - 1, first
+
+
+def _unique_rows(key: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(rows, inverse, first)``: the distinct rows of ``key``, as ``np.unique(key, axis=0,
+    return_index=True, return_inverse=True)`` gives them, by one stable lexicographic sort of
+    the rows (np.unique's row view costs 3-5x as much)."""
+    order = np.lexsort(key.T[::-1])  # column 0 first
+    ranked = key[order]
+    new = np.ones(len(ranked), dtype=bool)
+    np.any(ranked[1:] != ranked[:-1], axis=1, out=new[1:])
+    inverse = np.empty(len(ranked), dtype=int)
+    inverse[order] = np.cumsum(new) - 1
+    return ranked[new], inverse, order[new]
 
 
 def _placement(R, t):
@@ -543,9 +548,10 @@ def _by_simplex(batch: _Batch, mask=None):
     out = np.full(lp.size, np.nan)
     out[sel] = 0.0  # kept where d is outside the span: no contact forces reach it
     sets = inv[lp[sel]]
-    e = np.einsum("bkr,br->bk", P[sets], d[sel])
-    inside = np.einsum("brk,bk->br", U[sets], np.einsum("brk,br->bk", U[sets], d[sel]))
-    inside = np.linalg.norm(d[sel] - inside, axis=1) <= SPAN_TOL
+    ds, Us = d[sel], U[sets]  # gathered once for the three products
+    e = np.einsum("bkr,br->bk", P[sets], ds)
+    inside = np.einsum("brk,bk->br", Us, np.einsum("brk,br->bk", Us, ds))
+    inside = np.linalg.norm(ds - inside, axis=1) <= SPAN_TOL
     sel, sets, e = sel[inside], sets[inside], e[inside]
     e_norm = np.linalg.norm(e, axis=1)
     A, b = batch.programs.A_ub, batch.programs.b_ub
@@ -566,14 +572,12 @@ def _distinct_lps(E, limits, d, sets, n_t):
     bitwise the same direction are one LP, solved once and copied (``(s, n_fallback)``)."""
     A, b = limits
     if len(sets) and np.bincount(sets).max() > n_t:
-        _, first, back = np.unique(
-            np.column_stack([sets, d]), axis=0, return_index=True, return_inverse=True
-        )
+        _, back, first = _unique_rows(np.column_stack([sets, d]))
         if len(first) < len(sets):
             per_lp = np.ndim(A) == 3
             lim = (A[first], b[first]) if per_lp else (A, b)
             s, n_fb = simplex_reach(E, *lim, d[first], index=sets[first])
-            return s[back.reshape(-1)], n_fb
+            return s[back], n_fb
     return simplex_reach(E, A, b, d, index=sets)
 
 
