@@ -238,7 +238,8 @@ def _compiled_reach(points, D, data: SupportEdges) -> np.ndarray:
     contacts are planar (the computation of :func:`_planar_polar`, one set at a time, with no
     temporaries beyond its inputs, so in one call); the other sets take the numpy path."""
     P, edges, n_edges = planar_kernel_inputs(points, data)
-    s, planar = kernels.planar_reach(P, edges, n_edges, np.ascontiguousarray(D), SPAN_TOL)
+    # D as it comes: a map's sets often share their directions (a zero stride), read in place
+    s, planar = kernels.planar_reach(P, edges, n_edges, D, SPAN_TOL)
     if not planar.all():
         rest = ~planar
         s[rest] = _numpy_reach([p[rest] for p in points], D[rest], data)
