@@ -75,15 +75,24 @@ _RANK_TOL = 1e-9
 
 
 def skew(v) -> np.ndarray:
-    """The cross-product matrix ``[v]x`` with ``[v]x u = v x u``.
+    """The cross-product matrix ``[v]x`` with ``[v]x u = v x u``, of each vector of ``v``
+    (..., 3): ``(..., 3, 3)``.
 
     Examples
     --------
     >>> skew([1.0, 2.0, 3.0]) @ np.array([0.0, 0.0, 1.0])
     array([ 2., -1.,  0.])
+    >>> skew(np.eye(3)).shape
+    (3, 3, 3)
     """
-    x, y, z = np.asarray(v, dtype=float)
-    return np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
+    v = np.asarray(v, dtype=float)
+    if v.ndim == 0 or v.shape[-1] != 3:
+        raise ValueError(f"skew takes 3-vectors (..., 3), got shape {v.shape}")
+    out = np.zeros(v.shape + (3,))
+    x, y, z = v[..., 0], v[..., 1], v[..., 2]
+    out[..., 0, 1], out[..., 0, 2], out[..., 1, 2] = -z, y, -x
+    out[..., 1, 0], out[..., 2, 0], out[..., 2, 1] = z, -y, x
+    return out
 
 
 def adjoint(rotation, translation) -> np.ndarray:
@@ -543,20 +552,11 @@ def grasp_matrices(grasps, exact: bool = False) -> np.ndarray:
         return np.array([grasp_matrix(g) for g in grasps])
     frames, pos = contact_geometry(grasps)  # (k, n, 3, 3), (k, n, 3)
     if exact:
-        moment = _skews(pos) @ frames
+        moment = skew(pos) @ frames
     else:  # the blocks [R_i; [p_i]x R_i]: column j of [p]x R is p x R[:, j]
         moment = np.cross(pos[:, :, None, :], np.swapaxes(frames, -1, -2)).swapaxes(-1, -2)
     blocks = np.concatenate([frames, moment], axis=-2)  # (k, n, 6, 3)
     return np.concatenate(list(np.moveaxis(blocks, 1, 0)), axis=-1)
-
-
-def _skews(v: np.ndarray) -> np.ndarray:
-    """:func:`skew` of each vector of ``v`` (..., 3): ``(..., 3, 3)``, the same entries."""
-    out = np.zeros(v.shape + (3,))
-    x, y, z = v[..., 0], v[..., 1], v[..., 2]
-    out[..., 0, 1], out[..., 0, 2], out[..., 1, 2] = -z, y, -x
-    out[..., 1, 0], out[..., 2, 0], out[..., 2, 1] = z, -y, x
-    return out
 
 
 def primitive_wrenches(grasp: Grasp) -> np.ndarray:

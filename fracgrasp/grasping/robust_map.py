@@ -35,7 +35,7 @@ from ..friction.anisotropic import AnisotropicFriction, as_friction
 from ..friction.elliptic import EllipticFriction
 from .edge_structure import contact_edges, support_edges
 from .engine import fast_max_wrench, support_reach
-from .grasp import contact_pyramid
+from .grasp import contact_pyramid, skew
 from .planner import MapOptions, QualityMap, quality_map
 from .wrench_space import components_rows, wrench_scaling
 
@@ -285,7 +285,7 @@ def _shard_s(ctx: _Context, gens: np.ndarray, size: np.ndarray) -> np.ndarray:
     n_site, n_az, n_roll, n_t = ctx.shape
     q = size[:, None, None, None] * ctx.offsets[None] + ctx.t_c[None, :, None, :]  # (S, site, c, 3)
     if ctx.rows[0] == 3:  # moments at O: [q]x R g
-        L = np.einsum("skcij,krcjl->skrcil", _skews(q), ctx.frames)
+        L = np.einsum("skcij,krcjl->skrcil", skew(q), ctx.frames)
     else:
         L = np.broadcast_to(ctx.frames[None], (S,) + ctx.frames.shape)
     pts = np.einsum("skrcij,snj->skrcni", L, gens) * ctx.fmax  # (S, site, roll, c, n_s, 3)
@@ -297,14 +297,6 @@ def _shard_s(ctx: _Context, gens: np.ndarray, size: np.ndarray) -> np.ndarray:
     data = _edges_of(gens[0], n_c)
     s = support_reach(flat_pts, dirs.reshape(-1, n_az * n_t, 3), data)
     return s.reshape(S, n_site, n_roll, n_az, n_t).transpose(0, 1, 3, 2, 4)
-
-
-def _skews(q: np.ndarray) -> np.ndarray:
-    out = np.zeros(q.shape + (3,))
-    x, y, z = q[..., 0], q[..., 1], q[..., 2]
-    out[..., 0, 1], out[..., 0, 2], out[..., 1, 2] = -z, y, -x
-    out[..., 1, 0], out[..., 2, 0], out[..., 2, 1] = z, -y, x
-    return out
 
 
 def _edges_of(gens: np.ndarray, n_contacts: int):

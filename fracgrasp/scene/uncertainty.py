@@ -46,7 +46,7 @@ from ..friction.anisotropic import AnisotropicFriction
 from ..friction.identification import fit_friction
 from ..grasping.edge_structure import SPAN_TOL, contact_edges, support_edges
 from ..grasping.engine import max_wrench_batch, support_reach
-from ..grasping.grasp import contact_pyramid, grasp_matrix
+from ..grasping.grasp import contact_pyramid, grasp_matrix, skew
 from ..grasping.planner import AXIAL_COMPONENTS, GraspSite, MapOptions, quality_map
 from ..grasping.quality import force_program, task_rows
 from ..grasping.robust_map import MapSamples, robust_quality_map
@@ -433,15 +433,6 @@ def batchable(options: MapOptions) -> str | None:
     return None
 
 
-def _skew(q: np.ndarray) -> np.ndarray:
-    """``[q]x`` over the last axis: ``(..., 3) -> (..., 3, 3)``."""
-    out = np.zeros(q.shape + (3,))
-    x, y, z = q[..., 0], q[..., 1], q[..., 2]
-    out[..., 0, 1], out[..., 0, 2], out[..., 1, 2] = -z, y, -x
-    out[..., 1, 0], out[..., 2, 0], out[..., 2, 1] = z, -y, x
-    return out
-
-
 @dataclass(frozen=True, eq=False)
 class _SampleGeometry:
     """Each sample's candidates as the engine sees them: contacts, placements and pyramids.
@@ -520,7 +511,7 @@ def _projected_sets(qmap, cand, geo: _SampleGeometry, rows, fmax: float):
         ]
     )[cand[:, 2]]  # (C', 2, 3, 3)
     q = geo.contacts + np.einsum("scji,scj->sci", geo.R, geo.t)[:, :, None, :]  # moved by R^T t
-    L = _skew(q) @ frames[None] if rows[0] == 3 else np.broadcast_to(frames[None], q.shape + (3,))
+    L = skew(q) @ frames[None] if rows[0] == 3 else np.broadcast_to(frames[None], q.shape + (3,))
     pts = np.einsum("sckij,smj->sckmi", L, geo.gens) * (fmax * metric)
     force = np.einsum("ckij,smj->sckmi", frames, geo.gens)
     W = np.concatenate([force, np.cross(geo.contacts[:, :, :, None, :], force)], axis=-1)
