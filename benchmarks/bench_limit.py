@@ -196,7 +196,9 @@ def flop_counts(points, data, n_dirs: int, n_wrench: int):
                     flops += 5 * (k[i] + k[j])
                 flops += sum(int(n_i) * pad(int(n_j)) for n_i, n_j in sides) * pair_flops
             if exe:
-                executed += flops + 3 * _pad(int(facets[g])) + 6 * _pad(int(facets[g])) * _pad(n_dirs)
+                executed += (
+                    flops + 3 * _pad(int(facets[g])) + 6 * _pad(int(facets[g])) * _pad(n_dirs)
+                )
             else:
                 necessary += flops + 3 * int(facets[g])
     qhull = qhull_facets(points)
