@@ -258,13 +258,24 @@ def _bounded_reach(rows, lps, sets, max_pivots):
     B, (r, m) = len(index), Wr.shape[1:]
     per_lp = r * (m + b.shape[1] + r)
     step = max(1, BOUNDED_CHUNK // per_lp)
+    # the chunks' data (twice: dropping the stopped LPs copies it from one to the other) and
+    # prices, allocated (and page-faulted) once for the batch
+    n = min(B, step)
+    space = (
+        np.empty(n * per_lp),
+        np.empty(n * per_lp),
+        np.empty(n * per_lp // r),
+        np.empty(n * per_lp // r),
+    )
     out = np.full(B, np.nan)
     n_fb = 0
     for lo in range(0, B, step):
         sl = slice(lo, min(B, lo + step))
         with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
             # a singular basis gives nan/inf values, which the certificate rejects (HiGHS then)
-            out[sl], ok = _bounded_chunk(Wr[index[sl]], A[sl], b[sl], d[sl], sets, max_pivots)
+            out[sl], ok = _bounded_chunk(
+                Wr[index[sl]], A[sl], b[sl], d[sl], sets, max_pivots, space
+            )
         bad = np.nonzero(~ok)[0] + lo
         for k in bad:
             out[k] = _highs_one(Wr[index[k]], A[k], b[k], d[k])
@@ -354,15 +365,20 @@ def _inverse(Bm: np.ndarray) -> np.ndarray:
     return out
 
 
-def _bounded_data(Wr, A, d, sets, p):
+def _bounded_data(Wr, A, d, sets, p, out=None):
     """The data ``X`` (B, R+1, C) of :func:`_bounded_chunk`: the ``R = r - 1`` equality rows and
     the objective over the generators (scaled to a unit entry in their limit row), one zero
-    column per limit row (its slack), the artificials' unit columns and one zero column."""
+    column per limit row (its slack), the artificials' unit columns and one zero column; in
+    ``out`` (flat, at least ``X.size``) if given."""
     B, r, m = Wr.shape
     R = r - 1
     Q = _complement(d)
     n_var = m + p
-    X = np.zeros((B, R + 1, n_var + R + 1))
+    if out is None:
+        X = np.zeros((B, R + 1, n_var + R + 1))
+    else:
+        X = _view(out, (B, R + 1, n_var + R + 1))
+        X.fill(0.0)
     E = X[:, :R, :m]
     E[...] = np.matmul(Q.transpose(0, 2, 1), Wr)
     E *= 1.0 / np.maximum(np.abs(E).max(axis=2, keepdims=True), 1e-300)  # row scaling only
@@ -374,11 +390,19 @@ def _bounded_data(Wr, A, d, sets, p):
     return X
 
 
-def _bounded_prices(X, cols, set_of, F, inv=None):
+def _view(flat: np.ndarray, shape: tuple) -> np.ndarray:
+    """The leading ``prod(shape)`` elements of a flat buffer as an array of that shape."""
+    return flat[: math.prod(shape)].reshape(shape)
+
+
+def _bounded_prices(X, cols, set_of, F, inv=None, work=None):
     """Working basis inverse, basic values ``x`` and reduced costs ``rc`` (over the generators
     and slacks) of every tableau, from the data ``X`` and the basic columns ``cols``: the keys'
     ``Xk`` (n, R+1, p+1, the dummy's zero last) and the working variables' ``Xw`` (n, R+1, R)
-    with their sets ``sw``; ``inv``, the working basis inverse if known."""
+    with their sets ``sw``; ``inv``, the working basis inverse if known.  ``work``, two flat
+    arrays of at least ``n (C - R - 1)`` elements, holds the columns' prices and their keys'
+    (``rc`` then lives in the first until the next call), so that a pivot does not allocate
+    (and page-fault) arrays the size of the chunk's data; the same numbers as without."""
     Xk, Xw, sw = cols
     n, R1, C = X.shape
     R, p = R1 - 1, F.shape[1]
@@ -388,10 +412,14 @@ def _bounded_prices(X, cols, set_of, F, inv=None):
     x = -np.einsum("bij,bj->bi", inv, np.einsum("brp,bp->br", Xk[:, :R, :p], F))
     pim = np.ones((n, R1))
     pim[:, :R] = -np.einsum("bj,bji->bi", Xb[:, R], inv)
-    g = np.einsum("bir,bi->br", X, pim)  # c - pi . a of every column
-    gk = np.einsum("bip,bi->bp", Xk, pim)  # the keys' (the dummy's 0)
     n_var = C - R - 1
-    rc = np.subtract(g[:, :n_var], np.take(gk, set_of[:n_var], axis=1))  # take: 1.5x a gather
+    g_out = k_out = None
+    if work is not None:
+        g_out, k_out = _view(work[0], (n, n_var)), _view(work[1], (n, n_var))
+    g = np.einsum("bir,bi->br", X[:, :, :n_var], pim, out=g_out)  # c - pi . a of every column
+    gk = np.einsum("bip,bi->bp", Xk, pim)  # the keys' (the dummy's 0)
+    keys = np.take(gk, set_of[:n_var], axis=1, out=k_out)  # take: 1.5x a gather
+    rc = np.subtract(g, keys, out=g)  # less each column's key's
     return inv, x, rc
 
 
@@ -491,7 +519,7 @@ def _update_inverse(inv, y, i, where):
         inv[rows] -= yr[:, :, None] * prow[:, None, :]
 
 
-def _bounded_chunk(Wr, A, b, d, sets, max_pivots):
+def _bounded_chunk(Wr, A, b, d, sets, max_pivots, space=None):
     """:func:`_simplex_chunk` for per-contact normal limits, each limit row an upper bound on the
     sum of its contact's columns (generalised upper bounds, Dantzig & Van Slyke 1967).
 
@@ -500,11 +528,17 @@ def _bounded_chunk(Wr, A, b, d, sets, max_pivots):
     basis holds only the ``r - 1`` equality rows.  Every pivot is one pivot of the full simplex
     (the same entering rule, the same ratio test over the basic variables and the keys, the same
     tie-breaks), and recomputes its basis inverse, prices and values from the LP's data, so no
-    round-off accumulates from pivot to pivot.  Returns ``(s, certified)``."""
+    round-off accumulates from pivot to pivot.  ``space``, four flat arrays (two of at least
+    the data's size, two of the prices', :func:`_bounded_reach`), holds the data and the prices
+    (allocated here if None).  Returns ``(s, certified)``."""
     B, r, m = Wr.shape
     p, R = b.shape[1], r - 1
-    X = _bounded_data(Wr, A, d, sets, p)
     n_var = m + p
+    if space is None:
+        size = B * r * (n_var + r)
+        space = (np.empty(size), np.empty(size), np.empty(size // r), np.empty(size // r))
+    held, spare, *work = space  # the data lives in ``held``; a drop copies it to ``spare``
+    X = _bounded_data(Wr, A, d, sets, p, held)
     set_of = np.concatenate([sets, np.arange(p), np.full(R + 1, p)])  # set p: no limit row
     keys = np.empty((B, p + 1), dtype=np.int64)
     keys[:, :p] = m + np.arange(p)
@@ -529,7 +563,7 @@ def _bounded_chunk(Wr, A, b, d, sets, max_pivots):
         n = len(open_)
         rows = np.arange(n)
         fresh = R <= 2 or (it % REFRESH == 0 and it > 0)  # the crash's inverse at the start
-        inv, x, rc = _bounded_prices(X, (Xk, Xw, sw), set_of, F, None if fresh else inv)
+        inv, x, rc = _bounded_prices(X, (Xk, Xw, sw), set_of, F, None if fresh else inv, work)
         basic_w = wb < n_var
         j, hi, tol = _entering(rc, wb, n_var)
         optimal = hi <= tol
@@ -575,7 +609,10 @@ def _bounded_chunk(Wr, A, b, d, sets, max_pivots):
                 break
             if 8 * np.count_nonzero(~alive) >= alive.size:  # drop them in bulk: fewer copies
                 pending = pending[alive]
-                X, keys, wb, F, open_ = X[alive], keys[alive], wb[alive], F[alive], open_[alive]
+                to = _view(spare, (np.count_nonzero(alive),) + X.shape[1:])
+                X = np.take(X, np.nonzero(alive)[0], axis=0, out=to, mode="clip")
+                held, spare = spare, held
+                keys, wb, F, open_ = keys[alive], wb[alive], F[alive], open_[alive]
                 Xk, Xw, sw, inv, y = Xk[alive], Xw[alive], sw[alive], inv[alive], y[alive]
                 j, i, status, set_j, xj = j[alive], i[alive], status[alive], set_j[alive], xj[alive]
                 alive = alive[alive]
@@ -679,7 +716,8 @@ def _ratio_ties(col: np.ndarray, val: np.ndarray, art: np.ndarray) -> tuple[np.n
     smallest, and that smallest ratio ``(B,)`` (inf: unbounded).  An artificial basic variable with
     a usable pivot counts as ratio 0; a pivot below ``PIVOT_TOL`` of the column's largest entry is
     not usable."""
-    big = np.abs(col) > PIVOT_TOL * np.maximum(np.abs(col).max(axis=1, keepdims=True), 1e-300)
+    mag = np.abs(col)
+    big = mag > PIVOT_TOL * np.maximum(mag.max(axis=1, keepdims=True), 1e-300)
     with np.errstate(divide="ignore", invalid="ignore"):
         ratio = np.where(art & big, 0.0, np.where(~art & big & (col > 0), val / col, np.inf))
     ratio = np.maximum(ratio, 0.0)
