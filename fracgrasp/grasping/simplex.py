@@ -102,7 +102,8 @@ def _pivot_rules(T, basis, bland: bool):
     B, R1, C1 = T.shape
     R, C = R1 - 1, C1 - 1
     rc = T[:, R, :C]
-    tol = PIVOT_TOL * np.maximum(np.abs(rc).max(axis=1), 1.0)
+    mag = np.abs(rc)
+    tol = PIVOT_TOL * np.maximum(mag[np.arange(B), np.argmax(mag, axis=1)], 1.0)
     positive = rc > tol[:, None]
     if bland:
         j = np.argmax(positive, axis=1)
@@ -418,7 +419,7 @@ def _bounded_prices(X, cols, set_of, F, inv=None, work=None):
         g_out, k_out = _view(work[0], (n, n_var)), _view(work[1], (n, n_var))
     g = np.einsum("bir,bi->br", X[:, :, :n_var], pim, out=g_out)  # c - pi . a of every column
     gk = np.einsum("bip,bi->bp", Xk, pim)  # the keys' (the dummy's 0)
-    keys = np.take(gk, set_of[:n_var], axis=1, out=k_out)  # take: 1.5x a gather
+    keys = np.take(gk, set_of[:n_var], axis=1, out=k_out, mode="clip")  # "raise" buffers out
     rc = np.subtract(g, keys, out=g)  # less each column's key's
     return inv, x, rc
 
@@ -716,10 +717,11 @@ def _ratio_ties(col: np.ndarray, val: np.ndarray, art: np.ndarray) -> tuple[np.n
     smallest, and that smallest ratio ``(B,)`` (inf: unbounded).  An artificial basic variable with
     a usable pivot counts as ratio 0; a pivot below ``PIVOT_TOL`` of the column's largest entry is
     not usable."""
-    mag = np.abs(col)
-    big = mag > PIVOT_TOL * np.maximum(mag.max(axis=1, keepdims=True), 1e-300)
+    rows = np.arange(len(col))
+    mag = np.abs(col)  # the row maxima by argmax and a gather: a third of numpy's on short rows
+    big = mag > PIVOT_TOL * np.maximum(mag[rows, np.argmax(mag, axis=1)][:, None], 1e-300)
     with np.errstate(divide="ignore", invalid="ignore"):
         ratio = np.where(art & big, 0.0, np.where(~art & big & (col > 0), val / col, np.inf))
     ratio = np.maximum(ratio, 0.0)
-    best = ratio.min(axis=1, keepdims=True)
+    best = ratio[rows, np.argmin(ratio, axis=1)][:, None]  # argmin: a NaN's if a row has one
     return ratio <= best + 1e-12 * np.maximum(np.abs(best), 1.0), best[:, 0]
