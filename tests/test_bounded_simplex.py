@@ -142,3 +142,47 @@ def test_crash_order_is_a_stable_sort():
         np.testing.assert_array_equal(
             simplex._best_first(c, K), np.argsort(-c, axis=1, kind="stable")[:, :K]
         )
+
+
+@pytest.mark.parametrize("r", [3, 4])
+def test_chunks_that_reuse_the_buffers_keep_every_answer(monkeypatch, r):
+    """A batch cut into chunks of different sizes (the last one shorter) runs every chunk in
+    the same data and price buffers, allocated once, and drops its stopped LPs by copying the
+    data to the second buffer and back: each answer is still HiGHS's, and the same as the batch
+    solved in one chunk, LP by LP, and as each LP solved alone (a stale entry of a buffer from
+    an earlier chunk, a drop or a longer LP would show)."""
+    W, A, b, d = _random(70, r, 4, 6, seed=40 + r)
+    whole, n_whole = simplex_reach(W, A, b, d)
+    per_lp = r * (A.shape[1] + A.shape[0] + r)
+    monkeypatch.setattr(simplex, "BOUNDED_CHUNK", 16 * per_lp)  # chunks of 16, 16, 16, 16, 6
+    chunked, n_chunked = simplex_reach(W, A, b, d)
+    alone = np.array([simplex_reach(W[k : k + 1], A, b, d[k : k + 1])[0][0] for k in range(70)])
+    assert n_whole == n_chunked == 0
+    _close(whole, _highs(W, A, b, d))
+    _close(chunked, whole, rtol=1e-12)
+    _close(alone, whole, rtol=1e-12)
+
+
+def test_row_reductions_by_gather_keep_nan_and_ties():
+    """The ratio test's row minimum and the pivot size's row maximum (argmin/argmax and a
+    gather) are numpy's row reductions: the same ties, a NaN row's NaN, signed zeros."""
+    rng = np.random.default_rng(9)
+    col = rng.integers(-2, 3, size=(200, 7)).astype(float)
+    val = rng.integers(0, 3, size=(200, 7)).astype(float)
+    col[3, 2] = np.nan
+    col[4] = -0.0
+    col[5, 0], val[5, 0] = 1.0, np.nan  # a NaN ratio: the row's minimum is NaN
+    art = rng.random((200, 7)) < 0.2
+    tie, best = simplex._ratio_ties(col, val, art)
+    big = np.abs(col) > simplex.PIVOT_TOL * np.maximum(
+        np.abs(col).max(axis=1, keepdims=True), 1e-300
+    )
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = np.where(art & big, 0.0, np.where(~art & big & (col > 0), val / col, np.inf))
+    ratio = np.maximum(ratio, 0.0)
+    ref = ratio.min(axis=1)
+    np.testing.assert_array_equal(best, ref)
+    np.testing.assert_array_equal(
+        tie, ratio <= ref[:, None] + 1e-12 * np.maximum(np.abs(ref), 1)[:, None]
+    )
+    assert np.isinf(best[4]) and np.isnan(best[5])  # no usable pivot: unbounded; NaN kept
