@@ -1,10 +1,11 @@
-"""Benchmark: the numpy path's bounded-variable simplex against the package at an earlier commit.
+"""Benchmark: the numpy path's batched simplex against the package at an earlier commit.
 
 The cases are benchmarks/bench_engine.py's tips in general position (issue 21 §4): ``sphere 3``
 .. ``sphere 6``, one grasp of 3 to 6 tips on a 30 mm sphere in 10,000 random placements x 3
 moment directions (30,000 LPs), which the engine solves by the batched simplex; on the numpy
 path (``FRACGRASP_NUMBA=0``) per-contact normal limits go to the bounded-variable simplex
-(:func:`fracgrasp.grasping.simplex._bounded_chunk`).  Each side is the whole
+(:func:`fracgrasp.grasping.simplex._bounded_chunk`); ``sphere 4 budget`` (a 20 N total) and
+``sphere CRS`` (actuator limits) to the tableau (:func:`fracgrasp.grasping.simplex._simplex_chunk`).  Each side is the whole
 :func:`fracgrasp.grasping.engine.max_wrench_batch` call on the numpy path, in a child process of
 its own (:mod:`baseline`: ``--baseline COMMIT``'s package first on the path, or this checkout's),
 its best CPU time (``time.process_time``) of ``--repeat`` calls after one untimed call.  Each of
@@ -33,7 +34,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from baseline import env_with, package_at  # noqa: E402
 
-CASES = ("sphere 3", "sphere 4", "sphere 5", "sphere 6")
+CASES = ("sphere 3", "sphere 4", "sphere 5", "sphere 6", "sphere 4 budget", "sphere CRS")
 TOL = 1e-13
 """Largest relative difference of the answers allowed (round-off of a reordered operation)."""
 
@@ -110,7 +111,7 @@ def main(argv=None) -> int:
             worst = max(worst, diff)
             gains[name].append(sec_b / sec_n)
             print(
-                f"round {rnd + 1} {name:10s} baseline {sec_b:.3f} s  this {sec_n:.3f} s  "
+                f"round {rnd + 1} {name:15s} baseline {sec_b:.3f} s  this {sec_n:.3f} s  "
                 f"speed-up {sec_b / sec_n:.3f}  largest difference {diff:.1e}  "
                 f"load {os.getloadavg()[0]:.2f}",
                 flush=True,
@@ -119,7 +120,7 @@ def main(argv=None) -> int:
     for name in cases:
         g = gains[name]
         print(
-            f"{name:10s} speed-up median {statistics.median(g):.3f} (rounds: "
+            f"{name:15s} speed-up median {statistics.median(g):.3f} (rounds: "
             + ", ".join(f"{v:.3f}" for v in g)
             + ")"
         )

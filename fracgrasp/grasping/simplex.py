@@ -132,7 +132,7 @@ def _pivot(T, basis, j, i, scratch, alive):
     prow = T[rows, i, :] / piv[:, None]
     col = np.where(alive[:, None], T[rows, :, j], 0.0)
     update = scratch.reshape(-1)[: T.size].reshape(T.shape)
-    np.multiply(col[:, :, None], prow[:, None, :], out=update)
+    np.einsum("bi,bj->bij", col, prow, out=update)  # the outer products: 0.65 of multiply's
     T -= update
     T[rows, i, :] = prow
     basis[rows, i] = np.where(alive, j, basis[rows, i])
@@ -295,6 +295,7 @@ def _simplex_chunk(Wr, A, b, d, max_pivots):
     alive = np.ones(B, dtype=bool)  # tableaux still pivoting (the others wait to be dropped)
     certified = np.zeros(B, dtype=bool)
     scratch = np.empty(T.size)
+    held, spare = T.reshape(-1), np.empty(T.size)  # a drop copies the tableaux to the other
     for it in range(max_pivots):
         j, i, status = _pivot_rules(T, basis, bland=it >= max_pivots // 2)
         done = (status != 0) & alive
@@ -311,7 +312,10 @@ def _simplex_chunk(Wr, A, b, d, max_pivots):
                 certified[lps] = ok
             alive &= ~done
             if 8 * np.count_nonzero(~alive) >= alive.size:  # drop them in bulk: fewer copies
-                T, basis, j, i, open_ = T[alive], basis[alive], j[alive], i[alive], open_[alive]
+                to = _view(spare, (np.count_nonzero(alive),) + T.shape[1:])
+                T = np.take(T, np.nonzero(alive)[0], axis=0, out=to, mode="clip")
+                held, spare = spare, held
+                basis, j, i, open_ = basis[alive], j[alive], i[alive], open_[alive]
                 alive = alive[alive]
             if not alive.any():
                 break
