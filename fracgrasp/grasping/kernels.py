@@ -121,13 +121,19 @@ def warm() -> float:
     W, A = rng.normal(size=(1, 3, 6)), np.abs(rng.normal(size=(1, 2, 6)))
     d = np.array([[0.6, 0.8, 0.0]])
     simplex_solve(W, A, np.ones((1, 2)), np.zeros((1, 2), dtype=np.int64), d, 20, 1e-9)
-    P = rng.normal(size=(1, 2, 4, 3))
+    P = rng.normal(size=(2, 2, 4, 3))
     P[..., 2] = 0.0  # two planar contacts (one plane: a flat sum, answered NaN)
-    thin_normals(P.reshape(2, 4, 3), 1e-9)
+    thin_normals(P[0], 1e-9)
     edges = np.array([[[0, 1], [1, 2], [2, 3], [3, 0]]] * 2, dtype=np.int64)
-    planar_reach(P, edges, np.array([4, 4]), d[None], 1e-9)
+    # the directions as the engine passes them (the sets sharing them: read-only, a zero
+    # stride) and contiguous, and the points as it hands them over (their set axis inner)
+    shared = np.broadcast_to(d, (2, 1, 3))
+    for D in (shared, np.ascontiguousarray(shared)):
+        planar_reach(P, edges, np.array([4, 4]), D, 1e-9)
     planar_facets(P, edges, np.array([4, 4]), 1e-9)
-    fill_points(P, 0, P[:, 1, :3])
+    X = np.swapaxes(rng.normal(size=(3, 2, 3)), 0, 1)
+    for points in (X, np.ascontiguousarray(X)):
+        fill_points(P, 0, points)
     return time.perf_counter() - t0
 
 
